@@ -1,0 +1,127 @@
+"""Reading and writing sequences by path, ``-`` (stdin/stdout), open file or bytes, with sidecar FDP files."""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import BinaryIO
+
+from .errors import FapError, FapFormatError, FapValueError
+from .formats import FORMATS, Format, detect_format, format_for_path, get_format
+from .formats.fdp_files import read_conformation, write_visage_fdp
+from .frame import FapSequence
+
+Source = str | os.PathLike | BinaryIO | bytes
+
+#: How many leading bytes the sniffers look at.
+SNIFF_BYTES = 4096
+
+
+def load_bytes(src: Source) -> tuple[bytes, str | None]:
+    """The whole input and a name for messages (None for raw bytes)."""
+    if isinstance(src, (bytes, bytearray)):
+        return bytes(src), None
+    if hasattr(src, "read"):
+        return src.read(), getattr(src, "name", None)
+    if str(src) == "-":
+        return sys.stdin.buffer.read(), "<stdin>"
+    path = Path(src)
+    try:
+        return path.read_bytes(), str(path)
+    except FileNotFoundError:
+        raise FapError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise FapError(f"{path}: is a directory, expected a file") from None
+    except PermissionError:
+        raise FapError(f"{path}: permission denied") from None
+
+
+def sidecar_path(path: str | os.PathLike) -> Path:
+    """Where a session's conformation travels: ``session.fap`` -> ``session.fdp``."""
+    return Path(path).with_suffix(".fdp")
+
+
+def read(
+    src: Source,
+    *,
+    format: str | None = None,
+    strict: bool = False,
+    sidecar: bool = True,
+    **options: object,
+) -> FapSequence:
+    """Read a sequence in any supported format (``format`` by name, else sniffed, else by extension).
+
+    With ``sidecar``, a ``NAME.fdp`` beside a file ``NAME.ext`` gives the conformation.
+    """
+    data, name = load_bytes(src)
+    fmt = detect_format(data[:SNIFF_BYTES], name, format)
+    unknown = {k for k, v in options.items() if v is not None and k not in fmt.read_options}
+    if unknown:
+        raise FapValueError(f"reading {fmt.name} takes no option {', '.join(sorted(unknown))}")
+    opts = {k: v for k, v in options.items() if v is not None}
+    sequence = fmt.read(data, source=name, strict=strict, **opts)
+    if sequence.info is not None:
+        sequence.info.format = fmt.name
+    if sidecar and sequence.conformation is None and name and name != "<stdin>":
+        fdp = sidecar_path(name)
+        if fdp.is_file() and fdp != Path(name):
+            sequence.conformation = read_conformation(fdp.read_bytes(), source=str(fdp))
+    return sequence
+
+
+def output_format(dst: str | os.PathLike | None, format: str | None) -> Format:
+    if format:
+        return get_format(format)
+    fmt = format_for_path(str(dst)) if dst is not None and str(dst) != "-" else None
+    return fmt or FORMATS["fap-text"]
+
+
+def write(
+    sequence: FapSequence,
+    dst: str | os.PathLike | BinaryIO,
+    *,
+    format: str | None = None,
+    sidecar: bool = True,
+    **options: object,
+) -> Format:
+    """Write ``sequence`` to a path (atomically: never a half-written file), ``-`` or a binary file.
+
+    The format is ``format``, else the one the path's extension names, else ASCII ``.fap``. With
+    ``sidecar``, the conformation goes to ``NAME.fdp`` beside a file when the format cannot hold it.
+    """
+    is_file_obj = hasattr(dst, "write")
+    fmt = output_format(None if is_file_obj else dst, format)
+    unknown = {k for k, v in options.items() if v is not None and k not in fmt.write_options}
+    if unknown:
+        raise FapValueError(f"writing {fmt.name} takes no option {', '.join(sorted(unknown))}")
+    data = fmt.write(sequence, **{k: v for k, v in options.items() if v is not None})
+    if is_file_obj:
+        dst.write(data)  # type: ignore[union-attr]
+    elif str(dst) == "-":
+        sys.stdout.buffer.write(data)
+        sys.stdout.buffer.flush()
+    else:
+        atomic_write(Path(dst), data)
+        if sidecar and sequence.conformation is not None and not fmt.carries_conformation:
+            atomic_write(sidecar_path(dst), write_visage_fdp(sequence.conformation, sequence.name).encode())
+    return fmt
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write to a temporary file beside ``path`` and rename it over, so a reader never sees half a file."""
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise FapError(f"{path}: the folder {directory} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+__all__ = ["FapFormatError", "atomic_write", "load_bytes", "output_format", "read", "sidecar_path", "write"]
