@@ -1,0 +1,1 @@
+"""Bitstream conformance: reference streams and a checker (issue 3; not yet written)."""

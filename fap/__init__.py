@@ -11,7 +11,27 @@ from .table import FAPS, GROUPS, LEFT_RIGHT_PAIRS, NUM_FAPS, FapSpec, fap
 __version__ = "0.1.0"
 
 __all__ = [
-    "AU", "FAPS", "FAPU", "FEATURE_POINTS", "GROUPS", "LEFT_RIGHT_PAIRS", "NUM_FAPS", "Conformation",
-    "Expression", "FapError", "FapFormatError", "FapSequence", "FapSpec", "FapValueError", "FapWarning",
-    "FeaturePoint", "Frame", "SourceInfo", "Viseme", "fap", "feature_point", "read", "write",
-]  # fmt: skip
+    "AU",
+    "FAPS",
+    "FAPU",
+    "FEATURE_POINTS",
+    "GROUPS",
+    "LEFT_RIGHT_PAIRS",
+    "NUM_FAPS",
+    "Conformation",
+    "Expression",
+    "FapError",
+    "FapFormatError",
+    "FapSequence",
+    "FapSpec",
+    "FapValueError",
+    "FapWarning",
+    "FeaturePoint",
+    "Frame",
+    "SourceInfo",
+    "Viseme",
+    "fap",
+    "feature_point",
+    "read",
+    "write",
+]

@@ -34,7 +34,9 @@ class Conformation:
             if arr.shape == (2,):
                 arr = np.append(arr, 0.0)
             if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-                raise FapValueError(f"feature point {point_id} must be 2 or 3 finite coordinates, got {xyz!r}")
+                raise FapValueError(
+                    f"feature point {point_id} must be 2 or 3 finite coordinates, got {xyz!r}"
+                )
             clean[point_id] = arr
         return cls(fapu=fapu if fapu is not None else FAPU.from_points(clean), points=clean, name=name)
 

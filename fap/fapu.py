@@ -64,7 +64,9 @@ class FAPU:
         try:
             return getattr(self, name + "0") / 1024.0
         except AttributeError:
-            raise FapValueError(f"unknown FAPU {name!r}; expected one of IRISD, ES, ENS, MNS, MW, AU") from None
+            raise FapValueError(
+                f"unknown FAPU {name!r}; expected one of IRISD, ES, ENS, MNS, MW, AU"
+            ) from None
 
     def scale(self, key: int | str) -> float:
         """Model units (or radians) per FAP unit for one FAP; FAPs 1 and 2 have no unit and raise."""

@@ -44,11 +44,19 @@ class Expression:
     definition: int = 0
 
     def __post_init__(self) -> None:
-        limits = (("select1", 6), ("intensity1", 63), ("select2", 6), ("intensity2", 63),
-                  ("init_face", 1), ("definition", 1))  # fmt: skip
+        limits = (
+            ("select1", 6),
+            ("intensity1", 63),
+            ("select2", 6),
+            ("intensity2", 63),
+            ("init_face", 1),
+            ("definition", 1),
+        )
         for name, high in limits:
             label = name if name == "init_face" else f"expression_{name}"
-            object.__setattr__(self, name, check_field(f"FAP 2 (expression) {label}", getattr(self, name), 0, high))
+            object.__setattr__(
+                self, name, check_field(f"FAP 2 (expression) {label}", getattr(self, name), 0, high)
+            )
 
     def as_tuple(self) -> tuple[int, int, int, int, int, int]:
         return (self.select1, self.intensity1, self.select2, self.intensity2, self.init_face, self.definition)

@@ -110,7 +110,9 @@ def fap(key: int | str) -> FapSpec:
             try:
                 return _BY_NAME[key]
             except KeyError:
-                raise FapValueError(f"unknown FAP name {key!r}; names are those of faps.tsv, e.g. 'open_jaw'")
+                raise FapValueError(
+                    f"unknown FAP name {key!r}; names are those of faps.tsv, e.g. 'open_jaw'"
+                ) from None
     if isinstance(key, bool) or not isinstance(key, int):
         raise FapValueError(f"a FAP is named by a number 1..68 or a name, got {key!r}")
     if not 1 <= key <= NUM_FAPS:

@@ -36,8 +36,10 @@ def run(prog: str, main: Callable[[list[str]], int], argv: list[str] | None = No
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_OK
     except OSError as err:
-        print(f"{prog}: error: {err.strerror or err}" + (f": {err.filename}" if err.filename else ""),
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"{prog}: error: {err.strerror or err}" + (f": {err.filename}" if err.filename else ""),
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
 
 

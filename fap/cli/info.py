@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 import sys
 
-import numpy as np
-
 from ..formats import FORMATS
 from ..frame import FapSequence
 from ..io import load_bytes, read
@@ -19,7 +17,11 @@ def summary(sequence: FapSequence, size: int | None) -> dict:
     values, mask = sequence.matrix()
     used = []
     for number in sequence.used_faps():
-        entry_: dict = {"fap": number, "name": FAPS[number - 1].name, "frames": int(mask[:, number - 1].sum())}
+        entry_: dict = {
+            "fap": number,
+            "name": FAPS[number - 1].name,
+            "frames": int(mask[:, number - 1].sum()),
+        }
         if number > 2:
             column = values[mask[:, number - 1], number - 1]
             entry_ |= {"min": float(column.min()), "max": float(column.max())}
@@ -52,16 +54,21 @@ def _text(s: dict, source: str) -> str:
 
     lines = [
         f"file:         {source}",
-        f"format:       {s['format']} ({FORMATS[s['format']].description})" if s["format"] in FORMATS
+        f"format:       {s['format']} ({FORMATS[s['format']].description})"
+        if s["format"] in FORMATS
         else f"format:       {s['format']}",
         f"dialect:      {s['dialect'] or '-'}",
         f"version:      {s['version'] or '-'}",
         f"name:         {s['name'] or '-'}",
         f"frame rate:   {num(s['fps'])} fps",
         f"frames:       {s['frames']}"
-        + (f" (header says {s['declared_frames']})" if s["declared_frames"] not in (None, s["frames"]) else ""),
+        + (
+            f" (header says {s['declared_frames']})"
+            if s["declared_frames"] not in (None, s["frames"])
+            else ""
+        ),
         f"duration:     {s['duration_s']:.3f} s",
-    ]  # fmt: skip
+    ]
     if s["bytes"] is not None:
         bps = f", {s['bytes_per_second']:.0f} bytes/s" if s["bytes_per_second"] else ""
         lines.append(f"size:         {s['bytes']} bytes{bps}")
@@ -78,17 +85,27 @@ def _text(s: dict, source: str) -> str:
 
 
 def main(argv: list[str]) -> int:
-    p = parser("fap-info", "Describe a FAP file: format, dialect, frame rate, length, FAPs used and their range.")
+    p = parser(
+        "fap-info", "Describe a FAP file: format, dialect, frame rate, length, FAPs used and their range."
+    )
     p.add_argument("file", help="input file, or - for standard input")
     p.add_argument("-f", "--format", choices=sorted(FORMATS), help="input format (default: sniffed)")
-    p.add_argument("--strict", action="store_true", help="fail on the first fault instead of keeping what came before")
-    p.add_argument("--rescale-v20", action="store_true", help="divide version 2.0 values by 20 (as VREng does)")
+    p.add_argument(
+        "--strict", action="store_true", help="fail on the first fault instead of keeping what came before"
+    )
+    p.add_argument(
+        "--rescale-v20", action="store_true", help="divide version 2.0 values by 20 (as VREng does)"
+    )
     p.add_argument("--plot", metavar="PNG", help="also draw the curves of the used FAPs over time")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     args = p.parse_args(argv)
     data, name = load_bytes(args.file)
-    sequence = read(data if name == "<stdin>" else args.file, format=args.format, strict=args.strict,
-                    rescale_v20=args.rescale_v20 or None)  # fmt: skip
+    sequence = read(
+        data if name == "<stdin>" else args.file,
+        format=args.format,
+        strict=args.strict,
+        rescale_v20=args.rescale_v20 or None,
+    )
     s = summary(sequence, len(data))
     print(json.dumps(s, indent=2) if args.json else _text(s, name or args.file))
     if args.plot:
@@ -100,3 +117,7 @@ def main(argv: list[str]) -> int:
 
 
 script = entry("fap-info", main)
+
+
+if __name__ == "__main__":
+    script()

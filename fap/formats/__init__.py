@@ -47,14 +47,39 @@ def register(fmt: Format) -> None:
     FORMATS[fmt.name] = fmt
 
 
-register(Format("fap-text", "ASCII .fap (Xface, visage, VREng, Greta, HMI dialects)", (".fap",),
-                looks_like_fap_text, read_fap_text, _text_writer(write_fap_text),
-                write_options=("dialect", "high_level", "floats", "keep_frame_numbers"),
-                read_options=("rescale_v20",)))  # fmt: skip
-register(Format("jsonl", "JSON lines: a header object, then one object per frame", (".jsonl", ".ndjson"),
-                looks_like_jsonl, read_jsonl, _text_writer(write_jsonl), carries_conformation=True))  # fmt: skip
-register(Format("csv", "CSV: a row per frame, a column per FAP name, plus frame and time", (".csv",),
-                looks_like_csv, read_csv, _text_writer(write_csv)))  # fmt: skip
+register(
+    Format(
+        "fap-text",
+        "ASCII .fap (Xface, visage, VREng, Greta, HMI dialects)",
+        (".fap",),
+        looks_like_fap_text,
+        read_fap_text,
+        _text_writer(write_fap_text),
+        write_options=("dialect", "high_level", "floats", "keep_frame_numbers"),
+        read_options=("rescale_v20",),
+    )
+)
+register(
+    Format(
+        "jsonl",
+        "JSON lines: a header object, then one object per frame",
+        (".jsonl", ".ndjson"),
+        looks_like_jsonl,
+        read_jsonl,
+        _text_writer(write_jsonl),
+        carries_conformation=True,
+    )
+)
+register(
+    Format(
+        "csv",
+        "CSV: a row per frame, a column per FAP name, plus frame and time",
+        (".csv",),
+        looks_like_csv,
+        read_csv,
+        _text_writer(write_csv),
+    )
+)
 
 
 def get_format(name: str) -> Format:

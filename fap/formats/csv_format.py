@@ -118,15 +118,19 @@ def _columns(header: list[str], source: str | None, line: int) -> list[tuple[str
             if spec.high_level:
                 raise FapFormatError(
                     f"column {name!r}: FAPs 1 and 2 are given by their fields (viseme_select1, ...)",
-                    source=source, line=line, column=col,
-                )  # fmt: skip
+                    source=source,
+                    line=line,
+                    column=col,
+                )
             columns.append(("fap", spec.number))
     return columns
 
 
 def _row(row, header, columns, line_no, ordinal):
     if len(row) > len(header):
-        raise FapFormatError(f"{len(row)} fields, the header has {len(header)}", line=line_no, column=len(header) + 1)
+        raise FapFormatError(
+            f"{len(row)} fields, the header has {len(header)}", line=line_no, column=len(header) + 1
+        )
     values = np.zeros(NUM_FAPS)
     mask = np.zeros(NUM_FAPS, dtype=bool)
     vis: list[int | None] = [None] * 4
@@ -139,14 +143,20 @@ def _row(row, header, columns, line_no, ordinal):
         try:
             number = float(cell)
         except ValueError:
-            raise FapFormatError(f"column {header[col - 1]!r}: expected a number, got {cell!r}",
-                                 line=line_no, column=col) from None  # fmt: skip
+            raise FapFormatError(
+                f"column {header[col - 1]!r}: expected a number, got {cell!r}", line=line_no, column=col
+            ) from None
         if not np.isfinite(number):
-            raise FapFormatError(f"column {header[col - 1]!r}: expected a finite number, got {cell!r}",
-                                 line=line_no, column=col)  # fmt: skip
+            raise FapFormatError(
+                f"column {header[col - 1]!r}: expected a finite number, got {cell!r}",
+                line=line_no,
+                column=col,
+            )
         if kind == "frame":
             if not number.is_integer():
-                raise FapFormatError(f"expected an integer frame number, got {cell!r}", line=line_no, column=col)
+                raise FapFormatError(
+                    f"expected an integer frame number, got {cell!r}", line=line_no, column=col
+                )
             index = int(number)
         elif kind == "time":
             time = number
@@ -176,8 +186,8 @@ def _fps(meta, frames, times, info, source) -> float:
         try:
             fps = float(meta["fps"])
         except ValueError:
-            raise FapFormatError(f"fps= must be a positive number, got {meta['fps']!r}", source=source, line=1)
-        if fps > 0:
+            fps = 0.0
+        if fps > 0 and np.isfinite(fps):
             return fps
         raise FapFormatError(f"fps= must be a positive number, got {meta['fps']!r}", source=source, line=1)
     rates = [f.index / t for f, t in zip(frames, times, strict=True) if t]

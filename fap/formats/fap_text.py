@@ -49,13 +49,19 @@ DIALECTS: dict[str, Dialect] = {
     d.name: d
     for d in (
         Dialect("default", "2.1"),
-        Dialect("xface", "2.1", high_level="full", floats=True, header_name="Xface::FapFile",
-                mask_from_nonzero=True),
+        Dialect(
+            "xface",
+            "2.1",
+            high_level="full",
+            floats=True,
+            header_name="Xface::FapFile",
+            mask_from_nonzero=True,
+        ),
         Dialect("visage", "2.2", high_level="full"),
         Dialect("greta", "2.1", mask_flags=69, high_level="single", allow_blank_in_name=True),
         Dialect("vreng-2.0", "2.0", high_level="single", floats=True, scale=20.0),
     )
-}  # fmt: skip
+}
 
 
 # --------------------------------------------------------------------------------------------- reading
@@ -260,10 +266,8 @@ class _Reader:
         version = version_tok
         return version, name, fps, declared
 
-    def mask(self, line: _Line) -> np.ndarray | None:
-        """A mask line's 68 flags, or None if the line is not made of 0/1 flags."""
-        if not all(t in ("0", "1") for t, _ in line.tokens):
-            return None
+    def mask(self, line: _Line) -> np.ndarray:
+        """A mask line's flags (68, or Greta's 69)."""
         count = len(line.tokens)
         if count not in (68, 69):
             raise FapFormatError(
@@ -282,7 +286,9 @@ class _Reader:
             line = self.next_line()
             if line is None:
                 return
-            new_mask = self.mask(line) if len(line.tokens) in (68, 69) else None
+            # A line of (at least 20) 0/1 flags is a mask line; its length is checked in self.mask.
+            flags_only = len(line.tokens) >= 20 and all(t in ("0", "1") for t, _ in line.tokens)
+            new_mask = self.mask(line) if flags_only else None
             if new_mask is None and mask is not None and self._fits(line, mask):
                 # Not a mask: a value line reusing the previous mask (no writer seen does this).
                 self.info.note("mask line not repeated")
@@ -350,7 +356,9 @@ class _Reader:
                 pos += n
             if mask[1]:
                 n = 6 if full2 else 1
-                fields = [_integer(*toks[pos + k], line.number, "an integer expression field") for k in range(n)]
+                fields = [
+                    _integer(*toks[pos + k], line.number, "an integer expression field") for k in range(n)
+                ]
                 col = toks[pos][1]
                 expression = Expression(*fields) if full2 else Expression(fields[0])
                 self.info.note("FAP 2 in 6-value form" if full2 else "FAP 2 in 1-value form")
@@ -370,8 +378,9 @@ class _Reader:
             self.info.note("value in mask slot 69 ignored")
         if scale != 1.0:
             values *= scale
-        return Frame(values, mask[:NUM_FAPS], viseme=viseme, expression=expression, index=number,
-                     time=number / fps)  # fmt: skip
+        return Frame(
+            values, mask[:NUM_FAPS], viseme=viseme, expression=expression, index=number, time=number / fps
+        )
 
 
 # --------------------------------------------------------------------------------------------- writing
@@ -403,7 +412,9 @@ def write_fap_text(
     try:
         spec = DIALECTS[dialect]
     except KeyError:
-        raise FapFormatError(f"unknown .fap dialect {dialect!r}; expected one of {', '.join(DIALECTS)}") from None
+        raise FapFormatError(
+            f"unknown .fap dialect {dialect!r}; expected one of {', '.join(DIALECTS)}"
+        ) from None
     form = spec.high_level
     if high_level is True and form == "none":
         form = "full"
@@ -420,8 +431,11 @@ def write_fap_text(
             name = re.sub(r"\s+", "_", name.strip()) or "session"
     fps_text = _format_value(float(fps), False)
     if float(fps_text) != fps:
-        warnings.warn(f"frame rate {fps} written as {fps_text} (the .fap header holds an integer)",
-                      FapWarning, stacklevel=2)  # fmt: skip
+        warnings.warn(
+            f"frame rate {fps} written as {fps_text} (the .fap header holds an integer)",
+            FapWarning,
+            stacklevel=2,
+        )
     out = [f"{spec.version} {name} {fps_text} {len(frames)}"]
     rounded = dropped = 0
     renumbered = any(f.index != i for i, f in enumerate(frames))
@@ -447,12 +461,17 @@ def write_fap_text(
         out.append(" ".join(flags))
         out.append(" ".join(tokens))
     if rounded:
-        warnings.warn(f"rounded {rounded} non-integer values to integers (floats=True keeps them)",
-                      FapWarning, stacklevel=2)  # fmt: skip
+        warnings.warn(
+            f"rounded {rounded} non-integer values to integers (floats=True keeps them)",
+            FapWarning,
+            stacklevel=2,
+        )
     if dropped:
-        warnings.warn(f"left out FAP 1/2 in {dropped} places (high_level=True writes them)",
-                      FapWarning, stacklevel=2)  # fmt: skip
+        warnings.warn(
+            f"left out FAP 1/2 in {dropped} places (high_level=True writes them)", FapWarning, stacklevel=2
+        )
     if renumbered and not keep_frame_numbers:
-        warnings.warn("frames renumbered 0..n-1 (keep_frame_numbers=True keeps their numbers)",
-                      FapWarning, stacklevel=2)  # fmt: skip
+        warnings.warn(
+            "frames renumbered 0..n-1 (keep_frame_numbers=True keeps their numbers)", FapWarning, stacklevel=2
+        )
     return "\n".join(out) + "\n"

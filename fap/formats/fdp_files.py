@@ -56,16 +56,28 @@ def read_visage_fdp(data: bytes | str, *, source: str | None = None) -> Conforma
         if tokens[0] in ("NUL", "NLL", "UL", "LL"):
             continue  # visage's extra lip-contour vertices
         if tokens[0] not in FEATURE_POINTS:
-            raise FapFormatError(f"expected a feature point id such as 2.1, got {tokens[0]!r}",
-                                 source=source, line=line_no, column=line.index(tokens[0]) + 1)  # fmt: skip
+            raise FapFormatError(
+                f"expected a feature point id such as 2.1, got {tokens[0]!r}",
+                source=source,
+                line=line_no,
+                column=line.index(tokens[0]) + 1,
+            )
         if len(tokens) < 4:
-            raise FapFormatError(f"feature point {tokens[0]}: expected 'id x y z [mesh.vertex]', got {line.strip()!r}",
-                                 source=source, line=line_no, column=len(line) + 1)  # fmt: skip
+            raise FapFormatError(
+                f"feature point {tokens[0]}: expected 'id x y z [mesh.vertex]', got {line.strip()!r}",
+                source=source,
+                line=line_no,
+                column=len(line) + 1,
+            )
         try:
             xyz = tuple(float(t) for t in tokens[1:4])
         except ValueError:
-            raise FapFormatError(f"feature point {tokens[0]}: coordinates must be numbers, got {tokens[1:4]}",
-                                 source=source, line=line_no, column=line.index(tokens[1]) + 1) from None  # fmt: skip
+            raise FapFormatError(
+                f"feature point {tokens[0]}: coordinates must be numbers, got {tokens[1:4]}",
+                source=source,
+                line=line_no,
+                column=line.index(tokens[1]) + 1,
+            ) from None
         if all(c < _ABSENT for c in xyz):
             continue
         points[tokens[0]] = xyz
@@ -92,12 +104,16 @@ def read_xface_fdp(data: bytes | str, *, source: str | None = None) -> Conformat
         root = ET.fromstring(data)
     except ET.ParseError as err:
         line, column = err.position
-        raise FapFormatError(f"not well-formed XML: {err}", source=source, line=line, column=column + 1) from None
+        raise FapFormatError(
+            f"not well-formed XML: {err}", source=source, line=line, column=column + 1
+        ) from None
     node = root.find("./head/fapu")
     if node is None:
         node = root.find(".//fapu")
     if node is None:
-        raise FapFormatError("no <fapu ES0=.. IRISD0=.. ENS0=.. MNS0=.. MW0=../> element in <head>", source=source)
+        raise FapFormatError(
+            "no <fapu ES0=.. IRISD0=.. ENS0=.. MNS0=.. MW0=../> element in <head>", source=source
+        )
     try:
         fapu = FAPU(**{k: float(node.attrib[k]) for k in FAPU_DEFINITIONS})
     except KeyError as err:
@@ -112,7 +128,8 @@ def write_xface_fdp(conf: Conformation) -> str:
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n<xfdp>\n  <head>\n    <file version="0.2"/>\n'
         f"    <fapu {fapu}/>\n"
-        '    <translation x="0" y="0" z="0"/>\n    <rotation axis_x="0" axis_y="0" axis_z="1" axis_angle="0"/>\n'
+        '    <translation x="0" y="0" z="0"/>\n'
+        '    <rotation axis_x="0" axis_y="0" axis_z="1" axis_angle="0"/>\n'
         "  </head>\n</xfdp>\n"
     )
 
@@ -123,5 +140,8 @@ def read_conformation(data: bytes, *, source: str | None = None) -> Conformation
         return read_xface_fdp(data, source=source)
     if looks_like_visage_fdp(data):
         return read_visage_fdp(data, source=source)
-    raise FapFormatError("not an FDP file: expected '# FDP file.' (visage) or an <xfdp> document (Xface)",
-                         source=source, line=1)  # fmt: skip
+    raise FapFormatError(
+        "not an FDP file: expected '# FDP file.' (visage) or an <xfdp> document (Xface)",
+        source=source,
+        line=1,
+    )

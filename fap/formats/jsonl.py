@@ -43,8 +43,12 @@ def conformation_from_json(obj: dict) -> Conformation:
 
 
 def write_jsonl(sequence: FapSequence) -> str:
-    header: dict = {"mpeg4_fap": 1, "fps": json_number(sequence.fps), "name": sequence.name,
-                    "frames": len(sequence)}  # fmt: skip
+    header: dict = {
+        "mpeg4_fap": 1,
+        "fps": json_number(sequence.fps),
+        "name": sequence.name,
+        "frames": len(sequence),
+    }
     if sequence.conformation is not None:
         header["conformation"] = conformation_to_json(sequence.conformation)
     lines = [json.dumps(header)]
@@ -73,7 +77,9 @@ def read_jsonl(data: bytes | str, *, source: str | None = None, strict: bool = F
             except json.JSONDecodeError as err:
                 raise FapFormatError(f"not valid JSON: {err.msg}", line=line_no, column=err.colno) from None
             if not isinstance(obj, dict):
-                raise FapFormatError(f"expected a JSON object, got {type(obj).__name__}", line=line_no, column=1)
+                raise FapFormatError(
+                    f"expected a JSON object, got {type(obj).__name__}", line=line_no, column=1
+                )
             if "mpeg4_fap" in obj:
                 if frames:
                     raise FapFormatError("header object after the first frame", line=line_no, column=1)
@@ -99,14 +105,17 @@ def read_jsonl(data: bytes | str, *, source: str | None = None, strict: bool = F
         try:
             conformation = conformation_from_json(header["conformation"])
         except (FapError, TypeError, KeyError) as err:
-            raise FapFormatError(f"header 'conformation' is not valid: {err}", source=source, line=1) from None
+            raise FapFormatError(
+                f"header 'conformation' is not valid: {err}", source=source, line=1
+            ) from None
     if "frames" in header and header["frames"] != len(frames) and info.fault is None:
         info.warnings.append(f"the header announces {header['frames']} frames, the file holds {len(frames)}")
     for frame in frames:
         if frame.time is None:
             frame.time = frame.index / fps
-    return FapSequence(frames=frames, fps=float(fps), name=str(header.get("name", "")),
-                       conformation=conformation, info=info)  # fmt: skip
+    return FapSequence(
+        frames=frames, fps=float(fps), name=str(header.get("name", "")), conformation=conformation, info=info
+    )
 
 
 def _frame(obj: dict, line_no: int, ordinal: int) -> Frame:
@@ -139,8 +148,14 @@ def _frame(obj: dict, line_no: int, ordinal: int) -> Frame:
         raise
     except FapError as err:
         raise fail(str(err)) from None
-    return Frame(values, mask, viseme=viseme, expression=expression, index=index,
-                 time=None if time is None else float(time))  # fmt: skip
+    return Frame(
+        values,
+        mask,
+        viseme=viseme,
+        expression=expression,
+        index=index,
+        time=None if time is None else float(time),
+    )
 
 
 def _structured(kind, value, keys):
