@@ -1,0 +1,191 @@
+"""The adaptive arithmetic coder of the FBA bitstream (16-bit, H.263 Annex E style).
+
+Symbol 0, the smallest value, sits at the top of the interval. Intra symbols use a fresh uniform model
+each time; inter symbols use an adaptive model per parameter (counts start at 1, +1 after each symbol,
+all halved when the total reaches 16383). After 22 zero output bits the encoder stuffs a 1, which the
+decoder drops. At a segment's end the decoder gives back 14 of its 16 look-ahead bits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..bits import BitReader, BitWriter
+
+TOP, Q1, Q2, Q3 = 65535, 16384, 32768, 49152
+MAX_FREQUENCY = 16383
+ZERO_RUN = 22
+REWIND = 14
+
+
+class StuffingError(ValueError):
+    """A 0 where a stuffed 1 must be."""
+
+
+class InterModel:
+    """Adaptive frequencies; ``neg[s] = -cumul[s]`` (increasing), so a search is one searchsorted."""
+
+    __slots__ = ("n", "neg", "total")
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.neg = -np.arange(n, -1, -1, dtype=np.int64)  # cumul[j] = n - j
+        self.total = n
+
+    def update(self, s: int) -> None:
+        if self.total == MAX_FREQUENCY:
+            cumul = -self.neg
+            freq = (cumul[:-1] - cumul[1:] + 1) // 2
+            cumul = np.concatenate((np.cumsum(freq[::-1])[::-1], [0]))
+            self.neg = -cumul
+            self.total = int(cumul[0])
+        self.neg[: s + 1] -= 1
+        self.total += 1
+
+    def bounds(self, s: int) -> tuple[int, int]:
+        """(cumul[s], cumul[s + 1]): the counts above and below symbol s."""
+        return -int(self.neg[s]), -int(self.neg[s + 1])
+
+
+class ArithDecoder:
+    __slots__ = ("reader", "low", "high", "code", "zeros")
+
+    def __init__(self, reader: BitReader) -> None:
+        self.reader = reader
+        self.zeros = 0
+        self.low = 0
+        self.high = TOP
+        self.code = 0
+        for _ in range(16):
+            self.code = (self.code << 1) | self._bit()
+
+    def _bit(self) -> int:
+        reader = self.reader
+        if self.zeros == ZERO_RUN:
+            if reader.bit() != 1:
+                raise StuffingError(f"expected a stuffed 1 after {ZERO_RUN} zero bits, got 0")
+            self.zeros = 0
+        b = reader.bit()
+        self.zeros = 0 if b else self.zeros + 1
+        return b
+
+    def _renormalise(self, low: int, high: int) -> None:
+        code = self.code
+        while True:
+            if high < Q2:
+                pass
+            elif low >= Q2:
+                low -= Q2
+                high -= Q2
+                code -= Q2
+            elif low >= Q1 and high < Q3:
+                low -= Q1
+                high -= Q1
+                code -= Q1
+            else:
+                break
+            low <<= 1
+            high = (high << 1) | 1
+            code = (code << 1) | self._bit()
+        self.low, self.high, self.code = low, high, code
+
+    def intra(self, n: int) -> int:
+        """A symbol 0..n-1 from a uniform model."""
+        low = self.low
+        rng = self.high - low + 1
+        c = ((self.code - low + 1) * n - 1) // rng
+        s = n - 1 - c
+        if s < 0:  # only corrupt data gets here
+            s = 0
+        elif s >= n:
+            s = n - 1
+        above = n - s
+        self._renormalise(low + rng * (above - 1) // n, low - 1 + rng * above // n)
+        return s
+
+    def inter(self, model: InterModel) -> int:
+        low = self.low
+        rng = self.high - low + 1
+        total = model.total
+        c = ((self.code - low + 1) * total - 1) // rng
+        s = int(np.searchsorted(model.neg, -c, "left")) - 1
+        if s < 0:
+            s = 0
+        elif s >= model.n:
+            s = model.n - 1
+        above, below = model.bounds(s)
+        self._renormalise(low + rng * below // total, low - 1 + rng * above // total)
+        model.update(s)
+        return s
+
+    def finish(self) -> None:
+        """End of segment: give back 14 look-ahead bits."""
+        self.reader.pos -= REWIND
+
+
+class ArithEncoder:
+    __slots__ = ("writer", "low", "high", "pending", "zeros")
+
+    def __init__(self, writer: BitWriter) -> None:
+        self.writer = writer
+        self.low = 0
+        self.high = TOP
+        self.pending = 0
+        self.zeros = 0
+
+    def _out(self, b: int) -> None:
+        writer = self.writer
+        writer.bit(b)
+        if b:
+            self.zeros = 0
+        else:
+            self.zeros += 1
+            if self.zeros == ZERO_RUN:
+                writer.bit(1)
+                self.zeros = 0
+
+    def _emit(self, b: int) -> None:
+        self._out(b)
+        while self.pending:
+            self.pending -= 1
+            self._out(1 - b)
+
+    def _code(self, above: int, below: int, total: int) -> None:
+        low = self.low
+        rng = self.high - low + 1
+        high = low - 1 + rng * above // total
+        low = low + rng * below // total
+        while True:
+            if high < Q2:
+                self._emit(0)
+            elif low >= Q2:
+                self._emit(1)
+                low -= Q2
+                high -= Q2
+            elif low >= Q1 and high < Q3:
+                self.pending += 1
+                low -= Q1
+                high -= Q1
+            else:
+                break
+            low <<= 1
+            high = (high << 1) | 1
+        self.low, self.high = low, high
+
+    def intra(self, s: int, n: int) -> None:
+        if not 0 <= s < n:
+            raise ValueError(f"symbol {s} outside the alphabet 0..{n - 1}")
+        self._code(n - s, n - s - 1, n)
+
+    def inter(self, s: int, model: InterModel) -> None:
+        if not 0 <= s < model.n:
+            raise ValueError(f"symbol {s} outside the alphabet 0..{model.n - 1}")
+        above, below = model.bounds(s)
+        self._code(above, below, model.total)
+        model.update(s)
+
+    def finish(self) -> None:
+        """Flush: one more pending bit, then 0 if low < Q1 else 1 (with the pending bits)."""
+        self.pending += 1
+        self._emit(0 if self.low < Q1 else 1)
+        self.low, self.high, self.pending = 0, TOP, 0

@@ -1,0 +1,525 @@
+"""Decoding FBA bitstreams: a push decoder fed byte chunks of any size, yielding each plane as soon as
+its last bit has arrived. Reading a file goes through the same code."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..bits import BitReader
+from ..errors import FapFormatError
+from ..frame import Expression, Frame, Viseme
+from ..table import NUM_FAPS
+from .arith import ArithDecoder, InterModel, StuffingError
+from .tables import (
+    BAP_DEFAULT_RANGE,
+    BAP_GROUPS,
+    BAP_PRED_SCALE,
+    BAP_QUANT_STEPS,
+    DEFAULT_I_RANGE,
+    DEFAULT_P_RANGE,
+    END_CODE,
+    LOW_LEVEL_GROUPS,
+    NUM_BAPS,
+    OBJECT_START_CODES,
+    PLANE_START_CODES,
+    QUANT_STEPS,
+)
+
+#: Bits that surely hold a whole plane: a plane this far from the end of the buffer is decoded at once.
+_SAFE_PLANE_BITS = 1 << 17
+_GROUP_FIRST = frozenset(g[0] for g in LOW_LEVEL_GROUPS)
+
+
+class FbaDecodeError(FapFormatError):
+    """A stream that does not decode; names the bit offset, the frame index and the field."""
+
+    def __init__(self, message: str, *, offset: int, frame: int | None = None, field: str = "",
+                 source: str | None = None) -> None:  # fmt: skip
+        self.frame = frame
+        self.field = field
+        where = []
+        if frame is not None:
+            where.append(f"frame {frame}")
+        if field:
+            where.append(field)
+        super().__init__(f"{' '.join(where)}: {message}" if where else message, offset=offset, source=source)
+
+
+class _NeedMore(Exception):
+    """The buffer ends inside a plane: wait for more bytes."""
+
+
+@dataclass
+class Plane:
+    """One decoded plane (one frame) with its header fields."""
+
+    index: int
+    intra: bool
+    #: Object mask: 1 FAPs, 2 BAPs, 3 both.
+    mask: int
+    skip: int
+    time: float
+    #: (frame_rate, seconds, frequency_offset) where the plane sends it.
+    rate_code: tuple[int, int, int] | None
+    #: (hours, minutes, seconds) where the plane sends it.
+    time_code: tuple[int, int, int] | None
+    frame: Frame | None
+    #: BAP values by BAP number, where the plane carries BAPs.
+    bap: dict[int, int] | None
+    offset: int
+    fap_quant: int | None = None
+    bap_quant: int | None = None
+
+
+@dataclass
+class _Part:
+    """What persists between planes for the FAP or the BAP part."""
+
+    quant: int = 0
+    coding_type: int = 0
+    mask: list[bool] = field(default_factory=list)
+    ranges: list[list[int]] | None = None  # [imin, imax, pmin, pmax] per parameter
+    models: dict[int, InterModel] = field(default_factory=dict)
+    values: dict[int, int] = field(default_factory=dict)
+    seen_intra: bool = False
+
+
+class _State:
+    def __init__(self) -> None:
+        self.started = False
+        self.ended = False
+        self.index = 0
+        self.rate = 25.0
+        self.clock: float | None = None
+        self.fap = _Part(mask=[False] * NUM_FAPS)
+        self.bap = _Part(mask=[False] * NUM_BAPS)
+        self.viseme = [0, 0, 0, 0]  # select1, select2, blend, def
+        self.expression = [0, 0, 0, 0, 0, 0]
+        self.warnings: list[str] = []
+
+    def copy(self) -> _State:
+        new = _State.__new__(_State)
+        new.__dict__ = dict(self.__dict__)
+        new.viseme = list(self.viseme)
+        new.expression = list(self.expression)
+        new.warnings = list(self.warnings)
+        new.fap = _copy_part(self.fap)
+        new.bap = _copy_part(self.bap)
+        return new
+
+
+def _copy_part(part: _Part) -> _Part:
+    models = {}
+    for key, model in part.models.items():
+        m = InterModel.__new__(InterModel)
+        m.n, m.neg, m.total = model.n, model.neg.copy(), model.total
+        models[key] = m
+    ranges = [list(r) for r in part.ranges] if part.ranges is not None else None
+    return _Part(
+        part.quant, part.coding_type, list(part.mask), ranges, models, dict(part.values), part.seen_intra
+    )
+
+
+class FbaDecoder:
+    """Push decoder: ``feed(chunk)`` returns the planes completed by that chunk; ``close()`` the rest.
+
+    ``strict``: a fault raises :class:`FbaDecodeError`. Otherwise decoding stops at the fault, the planes
+    before it are kept and ``fault`` holds the error.
+    """
+
+    def __init__(self, *, strict: bool = False, source: str | None = None) -> None:
+        self.strict = strict
+        self.source = source
+        self._buf = b""
+        self._bitpos = 0  # position in _buf
+        self._consumed_bits = 0  # bits dropped from the front of the buffer
+        self._state = _State()
+        self.fault: FbaDecodeError | None = None
+        self.end: str | None = None  # "end_code" or "end_of_data" once the stream is over
+        self.start_code: int | None = None
+
+    @property
+    def warnings(self) -> list[str]:
+        return self._state.warnings
+
+    @property
+    def frame_rate(self) -> float:
+        return self._state.rate
+
+    def feed(self, chunk: bytes) -> list[Plane]:
+        if self.fault is not None or self.end is not None:
+            return []
+        self._buf = self._buf[self._bitpos >> 3 :] + bytes(chunk)
+        self._consumed_bits += (self._bitpos >> 3) << 3
+        self._bitpos &= 7
+        return self._run(final=False)
+
+    def close(self) -> list[Plane]:
+        if self.fault is not None or self.end is not None:
+            return []
+        planes = self._run(final=True)
+        if self.end is None and self.fault is None:
+            self.end = "end_of_data"
+        return planes
+
+    # -------------------------------------------------------------------------------------------------
+
+    def _run(self, final: bool) -> list[Plane]:
+        planes: list[Plane] = []
+        while self.end is None and self.fault is None:
+            reader = BitReader(self._buf, self._bitpos)
+            near_end = reader.remaining < _SAFE_PLANE_BITS
+            state = self._state.copy() if near_end and not final else self._state
+            try:
+                plane = self._step(reader, state, final)
+            except _NeedMore:
+                return planes
+            except FbaDecodeError as err:
+                self._fail(err)
+                return planes
+            if not final and reader.max_pos > reader.nbits:
+                return planes  # its look-ahead ran past the data: decode again when more arrives
+            if reader.pos > reader.nbits:
+                self._fail(FbaDecodeError(
+                    f"the stream is truncated: the plane needs {reader.pos - reader.nbits} bits more",
+                    offset=self._consumed_bits + reader.nbits, frame=state.index, field="plane"))  # fmt: skip
+                return planes
+            self._state = state
+            self._bitpos = reader.pos
+            if plane is not None:
+                planes.append(plane)
+        return planes
+
+    def _fail(self, err: FbaDecodeError) -> None:
+        err.source = self.source
+        err.args = (err._compose(),)
+        if self.strict:
+            raise err
+        self.fault = err
+
+    def _error(self, reader: BitReader, state: _State, fld: str, message: str) -> FbaDecodeError:
+        return FbaDecodeError(message, offset=self._consumed_bits + reader.pos, frame=state.index, field=fld)
+
+    def _step(self, r: BitReader, st: _State, final: bool) -> Plane | None:
+        """Decode what comes next: the object start code, a plane, or the end."""
+        if not st.started:
+            if r.remaining < 32:
+                if final:
+                    raise self._error(r, st, "fba_object_start_code", "the stream ends before its start code")
+                raise _NeedMore
+            code = r.read(32)
+            if code not in OBJECT_START_CODES:
+                raise FbaDecodeError(
+                    f"not an FBA stream: expected start code 0x000001BA (or 0x00000101), got 0x{code:08X}",
+                    offset=self._consumed_bits, field="fba_object_start_code")  # fmt: skip
+            st.started = True
+            self.start_code = code
+            return None
+        aligned = 8 - (r.pos & 7)
+        if r.remaining < aligned + 32:
+            if not final:
+                raise _NeedMore
+            if self._only_padding(r):
+                self.end = "end_of_data"
+                return None
+        elif r.peek_bytealigned(32) == END_CODE:
+            r.pos += aligned + 32
+            self.end = "end_code"
+            if r.remaining >= 8:
+                st.warnings.append(f"{r.remaining // 8} bytes after the end code were ignored")
+            return None
+        if final and self._only_padding(r):
+            self.end = "end_of_data"
+            return None
+        return self._plane(r, st)
+
+    @staticmethod
+    def _only_padding(r: BitReader) -> bool:
+        rest = r.remaining
+        if rest < 8:
+            return True
+        tail = r.peek(rest) if rest <= 64 else None
+        if tail is None:
+            return False
+        aligned = 8 - (r.pos & 7)
+        # stuffing (0 then 1s) plus a lone 0x7F byte, or nothing but zeros
+        return (
+            tail == 0
+            or rest == aligned + 8
+            and (tail >> 8) == (1 << (aligned - 1)) - 1
+            and (tail & 0xFF) == 0x7F
+        )
+
+    def _marker(self, r: BitReader, st: _State, fld: str) -> None:
+        if r.bit() != 1:
+            message = f"{fld}: marker bit is 0 at bit {self._consumed_bits + r.pos - 1}"
+            if self.strict:
+                raise self._error(r, st, fld, "marker bit is 0, expected 1")
+            if len(st.warnings) < 100:
+                st.warnings.append(f"frame {st.index} {message}")
+
+    def _temporal(self, r: BitReader, st: _State, intra: bool, prefix: str):
+        rate_code = time_code = None
+        if intra:
+            if r.bit():
+                rate_code = (r.read(8), r.read(4), r.bit())
+                rate = rate_code[0] + rate_code[1] / 16
+                if rate_code[2]:
+                    rate *= 1000 / 1001
+                if rate <= 0:
+                    raise self._error(r, st, f"{prefix}.frame_rate", "frame rate 0 is not allowed")
+                st.rate = rate
+            if r.bit():
+                hours, minutes = r.read(5), r.read(6)
+                self._marker(r, st, f"{prefix}.time_code.marker_bit")
+                time_code = (hours, minutes, r.read(6))
+        skip = 0
+        if r.bit():
+            while True:
+                part = r.read(4)
+                skip += part
+                if part != 15:
+                    break
+                if r.overrun:
+                    raise self._error(
+                        r, st, f"{prefix}.number_of_frames_to_skip", "runs past the end of the data"
+                    )
+        return rate_code, time_code, skip
+
+    def _plane(self, r: BitReader, st: _State) -> Plane:
+        start = self._consumed_bits + r.pos
+        if r.peek_bytealigned(32) in PLANE_START_CODES:
+            r.pos += 8 - (r.pos & 7) + 32
+        intra = bool(r.bit())
+        mask = r.read(2)
+        if mask == 0:
+            raise self._error(r, st, "fba_object_mask", "object mask 0 (neither FAPs nor BAPs)")
+        rate_code = time_code = None
+        skip = 0
+        if mask & 1:
+            rate_code, time_code, skip = self._temporal(r, st, intra, "fap_temporal_header")
+        if mask == 2:
+            rate_code, time_code, skip = self._temporal(r, st, intra, "bap_temporal_header")
+        if time_code is not None:
+            time = time_code[0] * 3600 + time_code[1] * 60 + time_code[2]
+        elif st.clock is None:
+            time = skip / st.rate
+        else:
+            time = st.clock + (skip + 1) / st.rate
+        st.clock = time
+        frame = bap = None
+        try:
+            if mask & 1:
+                frame = self._fap_data(r, st, intra)
+                frame.time = time
+            if mask & 2:
+                bap = self._bap_data(r, st, intra)
+        except StuffingError as err:
+            raise self._error(r, st, "arithmetic segment", str(err)) from None
+        plane = Plane(st.index, intra, mask, skip, time, rate_code, time_code, frame, bap, start,
+                      st.fap.quant if mask & 1 else None, st.bap.quant if mask & 2 else None)  # fmt: skip
+        st.index += 1
+        return plane
+
+    # ------------------------------------------------------------------------------------------ FAPs
+
+    def _fap_data(self, r: BitReader, st: _State, intra: bool) -> Frame:
+        part = st.fap
+        if intra:
+            part.quant = r.read(5)
+            mask = [False] * NUM_FAPS
+            for g, numbers in enumerate(((1, 2),) + LOW_LEVEL_GROUPS, start=1):
+                self._marker(r, st, f"fap_group[{g}].marker_bit")
+                kind = r.read(2)
+                if kind in (1, 2):
+                    for n in numbers:
+                        mask[n - 1] = bool(r.bit())
+                elif kind == 3:
+                    for n in numbers:
+                        mask[n - 1] = True
+            part.mask = mask
+            r.bit()  # fba_suggested_gender
+            part.coding_type = r.bit()
+            if part.coding_type:
+                raise self._error(r, st, "fba_object_coding_type", "coding type 1 (DCT) is not supported")
+            self._fap_ranges(r, st)
+            part.seen_intra = True
+            part.models = {}
+        elif not part.seen_intra:
+            raise self._error(r, st, "is_intra", "a P-plane before any I-plane: nothing to predict from")
+        q = part.quant
+        scale = q or 1
+        bmax = (63 + scale // 2) // scale
+        mask = part.mask
+        ranges = part.ranges
+        viseme = expression = None
+        if mask[0]:
+            v = st.viseme
+            dec = ArithDecoder(r)
+            if intra:
+                v[0], v[1] = dec.intra(15), dec.intra(15)
+                v[2] = dec.intra(bmax + 1) * (q or 1)
+            else:
+                m = part.models
+                v[0] += dec.inter(_model(m, -1, 29)) - 14
+                v[1] += dec.inter(_model(m, -2, 29)) - 14
+                v[2] += (dec.inter(_model(m, -3, 2 * bmax + 1)) - bmax) * (q or 1)
+            dec.finish()
+            v[3] = r.bit()
+            viseme = self._structured(r, st, Viseme, v, "viseme")
+        if mask[1]:
+            e = st.expression
+            dec = ArithDecoder(r)
+            if intra:
+                e[0], e[1] = dec.intra(7), dec.intra(bmax + 1) * (q or 1)
+                e[2], e[3] = dec.intra(7), dec.intra(bmax + 1) * (q or 1)
+            else:
+                m = part.models
+                e[0] += dec.inter(_model(m, -4, 13)) - 6
+                e[1] += (dec.inter(_model(m, -5, 2 * bmax + 1)) - bmax) * (q or 1)
+                e[2] += dec.inter(_model(m, -6, 13)) - 6
+                e[3] += (dec.inter(_model(m, -7, 2 * bmax + 1)) - bmax) * (q or 1)
+            dec.finish()
+            e[4], e[5] = r.bit(), r.bit()
+            expression = self._structured(r, st, Expression, e, "expression")
+        values = part.values
+        dec = ArithDecoder(r)
+        models = part.models
+        for i in range(2, NUM_FAPS):
+            if not mask[i]:
+                continue
+            imin, imax, pmin, pmax = ranges[i]
+            step = QUANT_STEPS[i] * q
+            if intra:
+                level = dec.intra(imax - imin + 1) + imin
+                values[i] = level * step if step else level
+            else:
+                model = models.get(i)
+                if model is None:
+                    model = models[i] = InterModel(pmax - pmin + 1)
+                d = dec.inter(model) + pmin
+                values[i] = values.get(i, 0) + (d * step if step else d)
+        dec.finish()
+        vals = np.zeros(NUM_FAPS)
+        for i, v in values.items():
+            if mask[i]:
+                vals[i] = v
+        return Frame(vals, mask, viseme=viseme, expression=expression, index=st.index)
+
+    def _structured(self, r, st, kind, fields, what):
+        try:
+            return kind(*fields)
+        except FapFormatError:
+            raise
+        except ValueError as err:
+            raise self._error(r, st, what, str(err)) from None
+
+    def _fap_ranges(self, r: BitReader, st: _State) -> None:
+        part = st.fap
+        scale = part.quant or 1
+        if part.ranges is None:
+            part.ranges = [[-(DEFAULT_I_RANGE[i] // scale), DEFAULT_I_RANGE[i] // scale,
+                            -(DEFAULT_P_RANGE[i] // scale), DEFAULT_P_RANGE[i] // scale] for i in range(NUM_FAPS)]  # fmt: skip
+        flags = r.read(4)
+        names = ("i_max", "i_min", "p_max", "p_min")
+        for k in range(4):
+            if not flags >> (3 - k) & 1:
+                continue
+            slot = (1, 0, 3, 2)[k]  # i_max -> ranges[1], i_min -> ranges[0], ...
+            j = 0
+            for n in range(3, NUM_FAPS + 1):
+                if n in _GROUP_FIRST:
+                    j = 0
+                if j % 4 == 0:
+                    self._marker(r, st, f"new_minmax.{names[k]}.marker_bit")
+                j += 1
+                if part.mask[n - 1]:
+                    m = r.read(5) * 60 // scale
+                    part.ranges[n - 1][slot] = m if slot % 2 else -m
+
+    # ------------------------------------------------------------------------------------------ BAPs
+
+    def _bap_data(self, r: BitReader, st: _State, intra: bool) -> dict[int, int]:
+        part = st.bap
+        if intra:
+            part.quant = r.read(5)
+            mask = [False] * NUM_BAPS
+            for g, numbers in enumerate(BAP_GROUPS, start=1):
+                self._marker(r, st, f"bap_group[{g}].marker_bit")
+                kind = r.read(2)
+                if kind in (1, 2):
+                    for b in numbers:
+                        mask[b - 1] = bool(r.bit())
+                elif kind == 3:
+                    for b in numbers:
+                        mask[b - 1] = True
+            part.mask = mask
+            r.bit()  # gender
+            part.coding_type = r.bit()
+            if part.coding_type:
+                raise self._error(r, st, "bap_coding_type", "coding type 1 (DCT) is not supported")
+            scale = BAP_PRED_SCALE[part.quant] or 1
+            flags = r.read(4)
+            if part.ranges is None:
+                part.ranges = [[lo // scale if lo >= 0 else -(-lo // scale), hi // scale,
+                                plo // scale if plo >= 0 else -(-plo // scale), phi // scale]
+                               for lo, hi, plo, phi in BAP_DEFAULT_RANGE]  # fmt: skip
+                if not flags:
+                    st.warnings.append("the stream sends no BAP ranges: assumed the default +-1860")
+            for k in range(4):
+                if not flags >> (3 - k) & 1:
+                    continue
+                slot = (1, 0, 3, 2)[k]
+                for numbers in BAP_GROUPS:
+                    for j, b in enumerate(numbers):
+                        if j % 4 == 0:
+                            self._marker(r, st, "bap_new_minmax.marker_bit")
+                        if mask[b - 1]:
+                            m = r.read(5) * 60 // scale
+                            part.ranges[b - 1][slot] = m if slot % 2 else -m
+            part.seen_intra = True
+            part.models = {}
+        elif not part.seen_intra:
+            raise self._error(r, st, "is_intra", "a BAP P-plane before any BAP I-plane")
+        scale = BAP_PRED_SCALE[part.quant]
+        values = part.values
+        dec = ArithDecoder(r)
+        out: dict[int, int] = {}
+        for numbers in BAP_GROUPS:
+            for b in numbers:
+                i = b - 1
+                if not part.mask[i]:
+                    continue
+                imin, imax, pmin, pmax = part.ranges[i]
+                step = BAP_QUANT_STEPS[i] * scale
+                if intra:
+                    level = dec.intra(imax - imin + 1) + imin
+                    values[i] = level * step if step else level
+                else:
+                    model = part.models.get(i)
+                    if model is None:
+                        model = part.models[i] = InterModel(pmax - pmin + 1)
+                    d = dec.inter(model) + pmin
+                    values[i] = values.get(i, 0) + (d * step if step else d)
+                out[b] = values[i]
+        dec.finish()
+        return out
+
+
+def _model(models: dict[int, InterModel], key: int, n: int) -> InterModel:
+    model = models.get(key)
+    if model is None:
+        model = models[key] = InterModel(n)
+    return model
+
+
+def decode_bytes(
+    data: bytes, *, strict: bool = False, source: str | None = None
+) -> tuple[list[Plane], FbaDecoder]:
+    """Decode a whole stream; returns its planes and the decoder (for ``end``, ``fault``, ``warnings``)."""
+    decoder = FbaDecoder(strict=strict, source=source)
+    planes = decoder.feed(data)
+    planes += decoder.close()
+    return planes, decoder
