@@ -35,8 +35,15 @@ _GROUP_FIRST = frozenset(g[0] for g in LOW_LEVEL_GROUPS)
 class FbaDecodeError(FapFormatError):
     """A stream that does not decode; names the bit offset, the frame index and the field."""
 
-    def __init__(self, message: str, *, offset: int, frame: int | None = None, field: str = "",
-                 source: str | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        message: str,
+        *,
+        offset: int,
+        frame: int | None = None,
+        field: str = "",
+        source: str | None = None,
+    ) -> None:
         self.frame = frame
         self.field = field
         where = []
@@ -93,6 +100,7 @@ class _State:
         self.index = 0
         self.rate = 25.0
         self.clock: float | None = None
+        self.number = -1  # frame number of the last plane (skipped frames counted)
         self.fap = _Part(mask=[False] * NUM_FAPS)
         self.bap = _Part(mask=[False] * NUM_BAPS)
         self.viseme = [0, 0, 0, 0]  # select1, select2, blend, def
@@ -182,9 +190,14 @@ class FbaDecoder:
             if not final and reader.max_pos > reader.nbits:
                 return planes  # its look-ahead ran past the data: decode again when more arrives
             if reader.pos > reader.nbits:
-                self._fail(FbaDecodeError(
-                    f"the stream is truncated: the plane needs {reader.pos - reader.nbits} bits more",
-                    offset=self._consumed_bits + reader.nbits, frame=state.index, field="plane"))  # fmt: skip
+                self._fail(
+                    FbaDecodeError(
+                        f"the stream is truncated: the plane needs {reader.pos - reader.nbits} bits more",
+                        offset=self._consumed_bits + reader.nbits,
+                        frame=state.index,
+                        field="plane",
+                    )
+                )
                 return planes
             self._state = state
             self._bitpos = reader.pos
@@ -213,7 +226,9 @@ class FbaDecoder:
             if code not in OBJECT_START_CODES:
                 raise FbaDecodeError(
                     f"not an FBA stream: expected start code 0x000001BA (or 0x00000101), got 0x{code:08X}",
-                    offset=self._consumed_bits, field="fba_object_start_code")  # fmt: skip
+                    offset=self._consumed_bits,
+                    field="fba_object_start_code",
+                )
             st.started = True
             self.start_code = code
             return None
@@ -309,6 +324,7 @@ class FbaDecoder:
         else:
             time = st.clock + (skip + 1) / st.rate
         st.clock = time
+        st.number += skip + 1
         frame = bap = None
         try:
             if mask & 1:
@@ -318,8 +334,20 @@ class FbaDecoder:
                 bap = self._bap_data(r, st, intra)
         except StuffingError as err:
             raise self._error(r, st, "arithmetic segment", str(err)) from None
-        plane = Plane(st.index, intra, mask, skip, time, rate_code, time_code, frame, bap, start,
-                      st.fap.quant if mask & 1 else None, st.bap.quant if mask & 2 else None)  # fmt: skip
+        plane = Plane(
+            st.index,
+            intra,
+            mask,
+            skip,
+            time,
+            rate_code,
+            time_code,
+            frame,
+            bap,
+            start,
+            st.fap.quant if mask & 1 else None,
+            st.bap.quant if mask & 2 else None,
+        )
         st.index += 1
         return plane
 
@@ -406,7 +434,7 @@ class FbaDecoder:
         for i, v in values.items():
             if mask[i]:
                 vals[i] = v
-        return Frame(vals, mask, viseme=viseme, expression=expression, index=st.index)
+        return Frame(vals, mask, viseme=viseme, expression=expression, index=st.number)
 
     def _structured(self, r, st, kind, fields, what):
         try:
@@ -420,8 +448,15 @@ class FbaDecoder:
         part = st.fap
         scale = part.quant or 1
         if part.ranges is None:
-            part.ranges = [[-(DEFAULT_I_RANGE[i] // scale), DEFAULT_I_RANGE[i] // scale,
-                            -(DEFAULT_P_RANGE[i] // scale), DEFAULT_P_RANGE[i] // scale] for i in range(NUM_FAPS)]  # fmt: skip
+            part.ranges = [
+                [
+                    -(DEFAULT_I_RANGE[i] // scale),
+                    DEFAULT_I_RANGE[i] // scale,
+                    -(DEFAULT_P_RANGE[i] // scale),
+                    DEFAULT_P_RANGE[i] // scale,
+                ]
+                for i in range(NUM_FAPS)
+            ]
         flags = r.read(4)
         names = ("i_max", "i_min", "p_max", "p_min")
         for k in range(4):
@@ -463,9 +498,15 @@ class FbaDecoder:
             scale = BAP_PRED_SCALE[part.quant] or 1
             flags = r.read(4)
             if part.ranges is None:
-                part.ranges = [[lo // scale if lo >= 0 else -(-lo // scale), hi // scale,
-                                plo // scale if plo >= 0 else -(-plo // scale), phi // scale]
-                               for lo, hi, plo, phi in BAP_DEFAULT_RANGE]  # fmt: skip
+                part.ranges = [
+                    [
+                        lo // scale if lo >= 0 else -(-lo // scale),
+                        hi // scale,
+                        plo // scale if plo >= 0 else -(-plo // scale),
+                        phi // scale,
+                    ]
+                    for lo, hi, plo, phi in BAP_DEFAULT_RANGE
+                ]
                 if not flags:
                     st.warnings.append("the stream sends no BAP ranges: assumed the default +-1860")
             for k in range(4):

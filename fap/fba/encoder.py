@@ -17,7 +17,14 @@ from ..errors import FapValueError
 from ..frame import Frame
 from ..table import FAPS, NUM_FAPS
 from .arith import ArithEncoder, InterModel
-from .tables import DEFAULT_P_RANGE, END_CODE, LOW_LEVEL_GROUPS, OBJECT_START_CODE, PLANE_START_CODE, QUANT_STEPS
+from .tables import (
+    DEFAULT_P_RANGE,
+    END_CODE,
+    LOW_LEVEL_GROUPS,
+    OBJECT_START_CODE,
+    PLANE_START_CODE,
+    QUANT_STEPS,
+)
 
 MAX_M = 31  # 5-bit range field: at most 31 x 60 levels
 
@@ -44,7 +51,9 @@ def rate_code(fps: float) -> tuple[int, int, int]:
         sixteenths = round(base * 16)
         if abs(sixteenths - base * 16) < 1e-6 and 0 < sixteenths < 256 * 16:
             return sixteenths // 16, sixteenths % 16, offset
-    raise FapValueError(f"a frame rate must be a multiple of 1/16 fps below 256 (or that x 1000/1001), got {fps}")
+    raise FapValueError(
+        f"a frame rate must be a multiple of 1/16 fps below 256 (or that x 1000/1001), got {fps}"
+    )
 
 
 class FbaEncoder:
@@ -56,8 +65,14 @@ class FbaEncoder:
     plane: independently locatable planes for packet transports).
     """
 
-    def __init__(self, *, fap_quant: int = 1, frame_rate: float = 25.0, intra_interval: int | None = None,
-                 start_codes: str = "none") -> None:  # fmt: skip
+    def __init__(
+        self,
+        *,
+        fap_quant: int = 1,
+        frame_rate: float = 25.0,
+        intra_interval: int | None = None,
+        start_codes: str = "none",
+    ) -> None:
         if not (isinstance(fap_quant, int) and 0 <= fap_quant <= 31):
             raise FapValueError(f"fap_quant must be an integer in 0..31, got {fap_quant!r}")
         if start_codes not in ("none", "intra", "all"):
@@ -233,10 +248,16 @@ class FbaEncoder:
                     p_lo, p_hi = -(DEFAULT_P_RANGE[i] // scale), DEFAULT_P_RANGE[i] // scale
                 else:  # what the previous run of P-planes needed, with room to grow
                     p_lo, p_hi = 2 * self._seen_d[2 * i], 2 * self._seen_d[2 * i + 1]
-                m = [_m_for(max(levels[i], 0), scale), _m_for(max(-levels[i], 0), scale),
-                     min(MAX_M, _m_for(max(p_hi, 0), scale)), min(MAX_M, _m_for(max(-p_lo, 0), scale))]  # fmt: skip
+                m = [
+                    _m_for(max(levels[i], 0), scale),
+                    _m_for(max(-levels[i], 0), scale),
+                    min(MAX_M, _m_for(max(p_hi, 0), scale)),
+                    min(MAX_M, _m_for(max(-p_lo, 0), scale)),
+                ]
                 m_fields[i] = m
-                ranges.append([-(m[1] * 60 // scale), m[0] * 60 // scale, -(m[3] * 60 // scale), m[2] * 60 // scale])
+                ranges.append(
+                    [-(m[1] * 60 // scale), m[0] * 60 // scale, -(m[3] * 60 // scale), m[2] * 60 // scale]
+                )
             else:
                 ranges.append([0, 0, 0, 0])
         for k in range(4):
@@ -343,12 +364,19 @@ def _model(models: dict[int, InterModel], key: int, n: int) -> InterModel:
     return model
 
 
-def encode_sequence(frames: Iterable[Frame], *, fap_quant: int = 1, frame_rate: float = 25.0,
-                    intra_interval: int | None = None, start_codes: str = "none") -> bytes:  # fmt: skip
+def encode_sequence(
+    frames: Iterable[Frame],
+    *,
+    fap_quant: int = 1,
+    frame_rate: float = 25.0,
+    intra_interval: int | None = None,
+    start_codes: str = "none",
+) -> bytes:
     """A whole stream from frames known in advance: P ranges fitted exactly to each run of P-planes."""
     frames = list(frames)
-    options = dict(fap_quant=fap_quant, frame_rate=frame_rate, intra_interval=intra_interval,
-                   start_codes=start_codes)  # fmt: skip
+    options = dict(
+        fap_quant=fap_quant, frame_rate=frame_rate, intra_interval=intra_interval, start_codes=start_codes
+    )
     # Pass 1: the widest P ranges, to learn where the I-planes fall and which P levels each run needs.
     probe = FbaEncoder(**options)
     scale = fap_quant or 1

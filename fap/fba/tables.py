@@ -26,8 +26,40 @@ def ceil60(levels: int) -> int:
 DEFAULT_I_RANGE = [ceil60(spec.i_range) for spec in FAPS]
 DEFAULT_P_RANGE = [ceil60(spec.p_range) for spec in FAPS]
 
-BAP_PRED_SCALE = (0, 1, 2, 3, 5, 7, 9, 11, 14, 17, 20, 23, 27, 31, 35, 39, 43, 47, 52, 57, 62, 67, 72, 77,
-                  82, 88, 94, 100, 106, 113, 120, 127)  # fmt: skip
+BAP_PRED_SCALE = (
+    0,
+    1,
+    2,
+    3,
+    5,
+    7,
+    9,
+    11,
+    14,
+    17,
+    20,
+    23,
+    27,
+    31,
+    35,
+    39,
+    43,
+    47,
+    52,
+    57,
+    62,
+    67,
+    72,
+    77,
+    82,
+    88,
+    94,
+    100,
+    106,
+    113,
+    120,
+    127,
+)
 
 
 def _tsv(name: str) -> list[dict[str, str]]:

@@ -10,6 +10,7 @@ from ..errors import FapFormatError
 from ..frame import FapSequence
 from .csv_format import looks_like_csv, read_csv, write_csv
 from .fap_text import DIALECTS, looks_like_fap_text, read_fap_text, write_fap_text
+from .fba_format import looks_like_fba, read_fba, write_fba
 from .jsonl import looks_like_jsonl, read_jsonl, write_jsonl
 
 
@@ -47,6 +48,18 @@ def register(fmt: Format) -> None:
     FORMATS[fmt.name] = fmt
 
 
+register(
+    Format(
+        "fba",
+        "MPEG-4 FBA bitstream, binary (visage|SDK, ISO reference software)",
+        (".fba",),
+        looks_like_fba,
+        read_fba,
+        write_fba,
+        binary=True,
+        write_options=("fap_quant", "intra_interval", "start_codes"),
+    )
+)
 register(
     Format(
         "fap-text",

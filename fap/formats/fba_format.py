@@ -1,0 +1,56 @@
+"""The binary FBA bitstream as a sequence format (read: any stream; write: the FAP part)."""
+
+from __future__ import annotations
+
+import warnings
+
+from ..errors import FapWarning
+from ..fba.decoder import decode_bytes
+from ..fba.encoder import encode_sequence
+from ..fba.tables import OBJECT_START_CODES
+from ..frame import FapSequence, SourceInfo
+
+_MAGIC = tuple(code.to_bytes(4, "big") for code in OBJECT_START_CODES)
+
+
+def looks_like_fba(head: bytes) -> bool:
+    return head[:4] in _MAGIC
+
+
+def read_fba(data: bytes, *, source: str | None = None, strict: bool = False) -> FapSequence:
+    planes, decoder = decode_bytes(data, strict=strict, source=source)
+    info = SourceInfo(format="fba", dialect="MPEG-4 FBA, predictive")
+    info.version = f"start code 0x{decoder.start_code:08X}" if decoder.start_code is not None else ""
+    intra = sum(p.intra for p in planes)
+    info.note(f"{intra} I-planes, {len(planes) - intra} P-planes")
+    quants = sorted({p.fap_quant for p in planes if p.fap_quant is not None})
+    if quants:
+        info.note("fap_quant " + ", ".join(map(str, quants)))
+    baps = {b for p in planes if p.bap for b in p.bap}
+    if baps:
+        info.note(f"{len(baps)} BAPs (body animation) decoded; fap.fba.decoder exposes their values")
+    info.note("ended by the end code" if decoder.end == "end_code" else "ended by the end of the data")
+    info.warnings.extend(decoder.warnings)
+    if decoder.fault is not None:
+        info.fault = str(decoder.fault)
+        message = f"{decoder.fault}; kept the {len(planes)} frames before it"
+        info.warnings.append(message)
+        warnings.warn(message, FapWarning, stacklevel=2)
+    frames = [p.frame for p in planes if p.frame is not None]
+    return FapSequence(frames=frames, fps=decoder.frame_rate, info=info)
+
+
+def write_fba(
+    sequence: FapSequence,
+    *,
+    fap_quant: int = 1,
+    intra_interval: int | None = None,
+    start_codes: str = "none",
+) -> bytes:
+    return encode_sequence(
+        list(sequence),
+        fap_quant=fap_quant,
+        frame_rate=sequence.fps,
+        intra_interval=intra_interval,
+        start_codes=start_codes,
+    )
