@@ -185,6 +185,15 @@ class FbaDecoder:
             except _NeedMore:
                 return planes
             except FbaDecodeError as err:
+                if not final and reader.max_pos > reader.nbits:
+                    return planes  # the fault may only be the end of what has arrived: wait for more
+                if reader.pos > reader.nbits:  # what failed was the zeros past the end: say so
+                    err = FbaDecodeError(
+                        f"the stream is truncated: it ends at bit {self._consumed_bits + reader.nbits}",
+                        offset=self._consumed_bits + reader.nbits,
+                        frame=err.frame,
+                        field=err.field,
+                    )
                 self._fail(err)
                 return planes
             if not final and reader.max_pos > reader.nbits:
@@ -239,12 +248,27 @@ class FbaDecoder:
             if self._only_padding(r):
                 self.end = "end_of_data"
                 return None
-        elif r.peek_bytealigned(32) == END_CODE:
-            r.pos += aligned + 32
-            self.end = "end_code"
-            if r.remaining >= 8:
-                st.warnings.append(f"{r.remaining // 8} bytes after the end code were ignored")
-            return None
+        else:
+            peek = r.peek_bytealigned(32)
+            if peek in PLANE_START_CODES:
+                # A flush writes a plane start code ahead of the next plane; the stream may end there.
+                if r.remaining < aligned + 64 and not final:
+                    raise _NeedMore
+                after = r.pos + aligned + 32
+                if after + 32 <= r.nbits and BitReader(r.data, after).read(32) == END_CODE:
+                    r.pos = after
+                    aligned = 0
+                    peek = END_CODE
+                elif after + 8 > r.nbits:
+                    r.pos = after
+                    self.end = "end_of_data"
+                    return None
+            if peek == END_CODE:
+                r.pos += aligned + 32
+                self.end = "end_code"
+                if r.remaining >= 8:
+                    st.warnings.append(f"{r.remaining // 8} bytes after the end code were ignored")
+                return None
         if final and self._only_padding(r):
             self.end = "end_of_data"
             return None
@@ -371,6 +395,7 @@ class FbaDecoder:
             r.bit()  # fba_suggested_gender
             part.coding_type = r.bit()
             if part.coding_type:
+                r.pos -= 1  # report the field's own position
                 raise self._error(r, st, "fba_object_coding_type", "coding type 1 (DCT) is not supported")
             self._fap_ranges(r, st)
             part.seen_intra = True
@@ -437,6 +462,8 @@ class FbaDecoder:
         return Frame(vals, mask, viseme=viseme, expression=expression, index=st.number)
 
     def _structured(self, r, st, kind, fields, what):
+        # blend/intensity = symbol x fap_quant may reach 64 (e.g. 32 x 2); the standard's scale ends at 63.
+        fields = [min(f, 63) for f in fields]
         try:
             return kind(*fields)
         except FapFormatError:

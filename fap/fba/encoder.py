@@ -231,7 +231,7 @@ class FbaEncoder:
             elif all(bits):
                 w.write(3, 2)
             else:
-                w.write(1, 2)
+                w.write(2, 2)  # per-FAP bits; visage writes type 2 and reads 1 and 2 alike
                 for b in bits:
                     w.bit(b)
         w.bit(0)  # gender

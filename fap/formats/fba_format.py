@@ -29,7 +29,11 @@ def read_fba(data: bytes, *, source: str | None = None, strict: bool = False) ->
     baps = {b for p in planes if p.bap for b in p.bap}
     if baps:
         info.note(f"{len(baps)} BAPs (body animation) decoded; fap.fba.decoder exposes their values")
-    info.note("ended by the end code" if decoder.end == "end_code" else "ended by the end of the data")
+    if decoder.end == "end_code":
+        info.note("ended by the end code")
+    elif decoder.fault is None:
+        info.note("ended by the end of the data, without an end code")
+        info.warnings.append("no end code: a stream cut between two planes looks like this")
     info.warnings.extend(decoder.warnings)
     if decoder.fault is not None:
         info.fault = str(decoder.fault)
