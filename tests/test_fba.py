@@ -23,14 +23,17 @@ def as_expected(p):
     """A decoded plane in the form of the corpus' expected JSON."""
     f = p.frame
     return {
-        "index": p.index, "intra": p.intra, "mask": p.mask, "skip": p.skip,
+        "index": p.index,
+        "intra": p.intra,
+        "mask": p.mask,
+        "skip": p.skip,
         "rate_code": list(p.rate_code) if p.rate_code else None,
         "time_code": list(p.time_code) if p.time_code else None,
         "fap": {str(k): int(v) for k, v in f.faps.items()} if f else None,
         "viseme": list(f.viseme.as_tuple()) if f and f.viseme else None,
         "expression": list(f.expression.as_tuple()) if f and f.expression else None,
         "bap": {str(k): v for k, v in p.bap.items()} if p.bap is not None else None,
-    }  # fmt: skip
+    }
 
 
 @pytest.fixture(scope="module")
@@ -158,11 +161,17 @@ def random_frames(rng, n, faps, high_level=False):
     for i in range(n):
         for k in faps:
             values[k] = float(np.clip(values[k] + rng.integers(-80, 81), -1500, 1500))
-        frames.append(Frame.from_faps(values, index=i, time=i / 30,
-                                      viseme=Viseme(int(rng.integers(15)), int(rng.integers(15)), int(rng.integers(64)))
-                                      if high_level else None,
-                                      expression=Expression(int(rng.integers(7)), int(rng.integers(64)))
-                                      if high_level else None))  # fmt: skip
+        frames.append(
+            Frame.from_faps(
+                values,
+                index=i,
+                time=i / 30,
+                viseme=Viseme(int(rng.integers(15)), int(rng.integers(15)), int(rng.integers(64)))
+                if high_level
+                else None,
+                expression=Expression(int(rng.integers(7)), int(rng.integers(64))) if high_level else None,
+            )
+        )
     return frames
 
 
@@ -190,8 +199,12 @@ def test_round_trip_within_quantisation(q):
 
 
 def test_mask_change_forces_an_intra_plane_and_gaps_become_skips():
-    frames = [Frame.from_faps({3: 100}, index=0), Frame.from_faps({3: 120}, index=1),
-              Frame.from_faps({3: 120, 31: 10}, index=2), Frame.from_faps({3: 90, 31: 12}, index=6)]  # fmt: skip
+    frames = [
+        Frame.from_faps({3: 100}, index=0),
+        Frame.from_faps({3: 120}, index=1),
+        Frame.from_faps({3: 120, 31: 10}, index=2),
+        Frame.from_faps({3: 90, 31: 12}, index=6),
+    ]
     planes, _ = decode_bytes(encode_sequence(frames, frame_rate=10), strict=True)
     assert [p.intra for p in planes] == [True, False, True, False]
     assert [p.skip for p in planes] == [0, 0, 0, 3]
@@ -199,8 +212,11 @@ def test_mask_change_forces_an_intra_plane_and_gaps_become_skips():
 
 
 def test_large_jumps_get_an_intra_plane_never_a_clip():
-    frames = [Frame.from_faps({19: 0}, index=0), Frame.from_faps({19: 1}, index=1),
-              Frame.from_faps({19: 1800}, index=2)]  # fmt: skip
+    frames = [
+        Frame.from_faps({19: 0}, index=0),
+        Frame.from_faps({19: 1}, index=1),
+        Frame.from_faps({19: 1800}, index=2),
+    ]
     enc = FbaEncoder(fap_quant=1)
     data = b"".join(enc.encode(f) for f in frames) + enc.close()
     planes, _ = decode_bytes(data, strict=True)
