@@ -33,14 +33,18 @@ class InterModel:
         self.total = n
 
     def update(self, s: int) -> None:
+        """Count symbol s (halving first when the total has reached the maximum)."""
         if self.total == MAX_FREQUENCY:
-            cumul = -self.neg
-            freq = (cumul[:-1] - cumul[1:] + 1) // 2
-            cumul = np.concatenate((np.cumsum(freq[::-1])[::-1], [0]))
-            self.neg = -cumul
-            self.total = int(cumul[0])
+            self.halve()
         self.neg[: s + 1] -= 1
         self.total += 1
+
+    def halve(self) -> None:
+        cumul = -self.neg
+        freq = (cumul[:-1] - cumul[1:] + 1) // 2
+        cumul = np.concatenate((np.cumsum(freq[::-1])[::-1], [0]))
+        self.neg = -cumul
+        self.total = int(cumul[0])
 
     def bounds(self, s: int) -> tuple[int, int]:
         """(cumul[s], cumul[s + 1]): the counts above and below symbol s."""
@@ -48,29 +52,50 @@ class InterModel:
 
 
 class ArithDecoder:
-    __slots__ = ("reader", "low", "high", "code", "zeros")
+    """Decodes one segment. Bits are read straight from the reader's bytes (this is the hot loop of
+    decoding); the reader's position is updated at ``finish`` (and on a fault)."""
+
+    __slots__ = ("reader", "data", "nbytes", "pos", "low", "high", "code", "zeros")
 
     def __init__(self, reader: BitReader) -> None:
         self.reader = reader
+        self.data = reader.data
+        self.nbytes = len(reader.data)
+        self.pos = reader.pos
         self.zeros = 0
         self.low = 0
         self.high = TOP
         self.code = 0
-        for _ in range(16):
-            self.code = (self.code << 1) | self._bit()
+        # The first 16 bits fill the code register; renormalising from an interval that needs 16 shifts
+        # (low = high = 0 after the loop's first test) reads them through the same destuffing path.
+        self.code = 0
+        self._shift_in(16)
 
-    def _bit(self) -> int:
+    def _shift_in(self, n: int) -> None:
+        data, nbytes, pos, zeros, code = self.data, self.nbytes, self.pos, self.zeros, self.code
+        for _ in range(n):
+            if zeros == ZERO_RUN:
+                byte = pos >> 3
+                stuffed = (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0
+                pos += 1
+                if not stuffed:
+                    self._fault(pos)
+                zeros = 0
+            byte = pos >> 3
+            b = (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0
+            pos += 1
+            zeros = 0 if b else zeros + 1
+            code = (code << 1) | b
+        self.pos, self.zeros, self.code = pos, zeros, code
+
+    def _fault(self, pos: int) -> None:
         reader = self.reader
-        if self.zeros == ZERO_RUN:
-            if reader.bit() != 1:
-                raise StuffingError(f"expected a stuffed 1 after {ZERO_RUN} zero bits, got 0")
-            self.zeros = 0
-        b = reader.bit()
-        self.zeros = 0 if b else self.zeros + 1
-        return b
+        reader.pos = pos
+        reader.max_pos = max(reader.max_pos, pos)
+        raise StuffingError(f"expected a stuffed 1 after {ZERO_RUN} zero bits, got 0")
 
     def _renormalise(self, low: int, high: int) -> None:
-        code = self.code
+        code, pos, zeros, data, nbytes = self.code, self.pos, self.zeros, self.data, self.nbytes
         while True:
             if high < Q2:
                 pass
@@ -86,15 +111,25 @@ class ArithDecoder:
                 break
             low <<= 1
             high = (high << 1) | 1
-            code = (code << 1) | self._bit()
-        self.low, self.high, self.code = low, high, code
+            if zeros == ZERO_RUN:
+                byte = pos >> 3
+                stuffed = (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0
+                pos += 1
+                if not stuffed:
+                    self._fault(pos)
+                zeros = 0
+            byte = pos >> 3
+            b = (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0
+            pos += 1
+            zeros = 0 if b else zeros + 1
+            code = (code << 1) | b
+        self.low, self.high, self.code, self.pos, self.zeros = low, high, code, pos, zeros
 
     def intra(self, n: int) -> int:
         """A symbol 0..n-1 from a uniform model."""
         low = self.low
         rng = self.high - low + 1
-        c = ((self.code - low + 1) * n - 1) // rng
-        s = n - 1 - c
+        s = n - 1 - ((self.code - low + 1) * n - 1) // rng
         if s < 0:  # only corrupt data gets here
             s = 0
         elif s >= n:
@@ -104,23 +139,37 @@ class ArithDecoder:
         return s
 
     def inter(self, model: InterModel) -> int:
+        # The hot path of decoding: model search, interval update and model update inline.
         low = self.low
         rng = self.high - low + 1
         total = model.total
         c = ((self.code - low + 1) * total - 1) // rng
-        s = int(np.searchsorted(model.neg, -c, "left")) - 1
+        neg = model.neg
+        s = int(neg.searchsorted(-c)) - 1
         if s < 0:
             s = 0
         elif s >= model.n:
             s = model.n - 1
-        above, below = model.bounds(s)
-        self._renormalise(low + rng * below // total, low - 1 + rng * above // total)
-        model.update(s)
+        neg_above, neg_below = neg[s : s + 2].tolist()
+        high = low - 1 + rng * -neg_above // total
+        low = low + rng * -neg_below // total
+        if total == MAX_FREQUENCY:
+            model.halve()
+            neg = model.neg
+        neg[: s + 1] -= 1
+        model.total += 1
+        if high >= Q2 and low < Q2 and not (low >= Q1 and high < Q3):
+            self.low, self.high = low, high  # no renormalisation needed
+        else:
+            self._renormalise(low, high)
         return s
 
     def finish(self) -> None:
         """End of segment: give back 14 look-ahead bits."""
-        self.reader.pos -= REWIND
+        reader = self.reader
+        if self.pos > reader.max_pos:
+            reader.max_pos = self.pos
+        reader.pos = self.pos - REWIND
 
 
 class ArithEncoder:

@@ -156,13 +156,14 @@ class FbaDecoder:
     def frame_rate(self) -> float:
         return self._state.rate
 
-    def feed(self, chunk: bytes) -> list[Plane]:
+    def feed(self, chunk: bytes, *, last: bool = False) -> list[Plane]:
+        """Add bytes; ``last=True`` says no more will come (the same as ``feed`` then ``close``)."""
         if self.fault is not None or self.end is not None:
             return []
         self._buf = self._buf[self._bitpos >> 3 :] + bytes(chunk)
         self._consumed_bits += (self._bitpos >> 3) << 3
         self._bitpos &= 7
-        return self._run(final=False)
+        return self.close() if last else self._run(final=False)
 
     def close(self) -> list[Plane]:
         if self.fault is not None or self.end is not None:
@@ -588,6 +589,4 @@ def decode_bytes(
 ) -> tuple[list[Plane], FbaDecoder]:
     """Decode a whole stream; returns its planes and the decoder (for ``end``, ``fault``, ``warnings``)."""
     decoder = FbaDecoder(strict=strict, source=source)
-    planes = decoder.feed(data)
-    planes += decoder.close()
-    return planes, decoder
+    return decoder.feed(data, last=True), decoder
