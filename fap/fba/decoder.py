@@ -91,6 +91,7 @@ class _Part:
     models: dict[int, InterModel] = field(default_factory=dict)
     values: dict[int, int] = field(default_factory=dict)
     seen_intra: bool = False
+    plan: list = field(default_factory=list)
 
 
 class _State:
@@ -118,15 +119,26 @@ class _State:
         return new
 
 
+def _copy_model(model: InterModel) -> InterModel:
+    m = InterModel.__new__(InterModel)
+    m.n, m.neg, m.total = model.n, model.neg.copy(), model.total
+    return m
+
+
 def _copy_part(part: _Part) -> _Part:
-    models = {}
-    for key, model in part.models.items():
-        m = InterModel.__new__(InterModel)
-        m.n, m.neg, m.total = model.n, model.neg.copy(), model.total
-        models[key] = m
+    """A copy to decode into when the plane may still be incomplete (push decoding near the buffer's end)."""
+    models = {key: _copy_model(model) for key, model in part.models.items()}
+    plan = [(i, _copy_model(model), pmin, step) for i, model, pmin, step in part.plan]
     ranges = [list(r) for r in part.ranges] if part.ranges is not None else None
     return _Part(
-        part.quant, part.coding_type, list(part.mask), ranges, models, dict(part.values), part.seen_intra
+        part.quant,
+        part.coding_type,
+        list(part.mask),
+        ranges,
+        models,
+        dict(part.values),
+        part.seen_intra,
+        plan,
     )
 
 
@@ -440,21 +452,23 @@ class FbaDecoder:
             expression = self._structured(r, st, Expression, e, "expression")
         values = part.values
         dec = ArithDecoder(r)
-        models = part.models
-        for i in range(2, NUM_FAPS):
-            if not mask[i]:
-                continue
-            imin, imax, pmin, pmax = ranges[i]
-            step = QUANT_STEPS[i] * q
-            if intra:
-                level = dec.intra(imax - imin + 1) + imin
-                values[i] = level * step if step else level
-            else:
-                model = models.get(i)
-                if model is None:
-                    model = models[i] = InterModel(pmax - pmin + 1)
-                d = dec.inter(model) + pmin
-                values[i] = values.get(i, 0) + (d * step if step else d)
+        if intra:
+            for i in range(2, NUM_FAPS):
+                if mask[i]:
+                    imin, imax = ranges[i][0], ranges[i][1]
+                    step = QUANT_STEPS[i] * q
+                    level = dec.intra(imax - imin + 1) + imin
+                    values[i] = level * step if step else level
+            # What every P-plane until the next I-plane needs, per masked FAP: (index, model, pmin, step).
+            part.plan = [
+                (i, InterModel(ranges[i][3] - ranges[i][2] + 1), ranges[i][2], QUANT_STEPS[i] * q or 1)
+                for i in range(2, NUM_FAPS)
+                if mask[i]
+            ]
+        else:
+            inter = dec.inter
+            for i, model, pmin, step in part.plan:
+                values[i] += (inter(model) + pmin) * step
         dec.finish()
         vals = np.zeros(NUM_FAPS)
         for i, v in values.items():
