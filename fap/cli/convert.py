@@ -11,7 +11,9 @@ from .common import EXIT_BAD_INPUT, EXIT_OK, EXIT_USAGE, entry, parser
 
 
 def main(argv: list[str]) -> int:
-    p = parser("fap-convert", "Convert a FAP file between formats (ASCII .fap dialects, CSV, JSON lines).")
+    p = parser(
+        "fap-convert", "Convert a FAP file between formats (.fap dialects, FBA bitstream, CSV, JSON lines)."
+    )
     p.add_argument("input", help="input file, or - for standard input")
     p.add_argument("output", help="output file, or - for standard output")
     p.add_argument(
@@ -37,6 +39,12 @@ def main(argv: list[str]) -> int:
         default=None,
         help="keep the input's frame numbers instead of 0..n-1",
     )
+    b = p.add_argument_group("bitstream (fba) output")
+    b.add_argument("--fap-quant", type=int, help="quantiser scale 0..31 (default 1; 0 = no quantisation)")
+    b.add_argument(
+        "--intra-interval", type=int, metavar="FRAMES", help="an I-plane at least every FRAMES frames"
+    )
+    b.add_argument("--start-codes", choices=("none", "intra", "all"), help="plane start codes (default none)")
     p.add_argument("--no-sidecar", action="store_true", help="do not read or write NAME.fdp beside the files")
     args = p.parse_args(argv)
     text_options = {
@@ -45,8 +53,20 @@ def main(argv: list[str]) -> int:
         "floats": args.floats,
         "keep_frame_numbers": args.keep_frame_numbers,
     }
+    fba_options = {
+        "fap_quant": args.fap_quant,
+        "intra_interval": args.intra_interval,
+        "start_codes": args.start_codes,
+    }
     fmt = output_format(args.output, args.format)
     given = [f"--{k.replace('_', '-')}" for k, v in text_options.items() if v is not None]
+    fba_given = [f"--{k.replace('_', '-')}" for k, v in fba_options.items() if v is not None]
+    if fba_given and fmt.name != "fba":
+        p.print_usage(sys.stderr)
+        print(
+            f"fap-convert: error: {', '.join(fba_given)} apply to fba output, not {fmt.name}", file=sys.stderr
+        )
+        return EXIT_USAGE
     if given and fmt.name != "fap-text":
         p.print_usage(sys.stderr)
         print(
@@ -67,7 +87,7 @@ def main(argv: list[str]) -> int:
         rescale_v20=args.rescale_v20 or None,
         sidecar=not args.no_sidecar,
     )
-    options = text_options if fmt.name == "fap-text" else {}
+    options = {"fap-text": text_options, "fba": fba_options}.get(fmt.name, {})
     write(sequence, args.output, format=fmt.name, sidecar=not args.no_sidecar, **options)
     fault = sequence.info.fault if sequence.info else None
     if fault:
