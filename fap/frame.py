@@ -172,6 +172,17 @@ class SourceInfo:
         if feature not in self.features:
             self.features.append(feature)
 
+    def stop_at(self, fault: Exception, kept: int, stacklevel: int = 3) -> None:
+        """A lenient reader met ``fault``: record it and warn, saying how many frames were kept."""
+        import warnings
+
+        from .errors import FapWarning
+
+        self.fault = str(fault)
+        message = f"{fault}; kept the {kept} frames before it"
+        self.warnings.append(message)
+        warnings.warn(message, FapWarning, stacklevel=stacklevel)
+
 
 @dataclass
 class FapSequence:

@@ -3,16 +3,7 @@ import pytest
 
 from fap import AU, FAPU, Conformation, Expression, FapSequence, FapValueError, Frame, Viseme
 
-POINTS = {  # a neutral face in millimetres, x toward the face's left, y up
-    "3.1": (32, 40, 0),
-    "3.3": (32, 28, 0),
-    "3.5": (32, 34, 0),
-    "3.6": (-32, 34, 0),
-    "9.15": (0, -6, 10),
-    "2.2": (0, -24, 8),
-    "8.3": (26, -25, 5),
-    "8.4": (-26, -25, 5),
-}
+from .conftest import POINTS
 
 
 def test_fapu_from_points_follows_the_definitions():

@@ -10,7 +10,7 @@ import fap
 from fap import Expression, FapSequence, FapWarning, Frame, Viseme
 from fap.formats.fap_text import write_fap_text
 
-from .conftest import CORPUS
+from .conftest import CORPUS, POINTS
 
 
 def sample(n=5, floats=False, high_level=False):
@@ -141,19 +141,7 @@ def test_atomic_file_write_and_sidecar_fdp(tmp_path):
     from fap import Conformation
 
     seq = sample(2)
-    seq.conformation = Conformation.from_points(
-        {
-            "3.1": (32, 40, 0),
-            "3.3": (32, 28, 0),
-            "3.5": (32, 34, 0),
-            "3.6": (-32, 34, 0),
-            "9.15": (0, -6, 10),
-            "2.2": (0, -24, 8),
-            "8.3": (26, -25, 5),
-            "8.4": (-26, -25, 5),
-            "2.1": (0, -60, 5),
-        }
-    )
+    seq.conformation = Conformation.from_points({**POINTS, "2.1": (0, -60, 5)})
     fap.write(seq, tmp_path / "s.fap")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.fap", "s.fdp"]
     back = fap.read(tmp_path / "s.fap")

@@ -51,6 +51,14 @@ class InterModel:
         return -int(self.neg[s]), -int(self.neg[s + 1])
 
 
+def model_for(models: dict[int, InterModel], key: int, n: int) -> InterModel:
+    """The inter model of parameter ``key`` (made with an ``n``-symbol alphabet on first use)."""
+    model = models.get(key)
+    if model is None:
+        model = models[key] = InterModel(n)
+    return model
+
+
 class ArithDecoder:
     """Decodes one segment. Bits are read straight from the reader's bytes (this is the hot loop of
     decoding); the reader's position is updated at ``finish`` (and on a fault)."""

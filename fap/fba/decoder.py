@@ -12,6 +12,7 @@ from ..errors import FapFormatError
 from ..frame import Expression, Frame, Viseme
 from ..table import NUM_FAPS
 from .arith import ArithDecoder, InterModel, StuffingError
+from .arith import model_for as _model
 from .tables import (
     BAP_DEFAULT_RANGE,
     BAP_GROUPS,
@@ -388,23 +389,27 @@ class FbaDecoder:
         st.index += 1
         return plane
 
+    def _group_masks(self, r: BitReader, st: _State, groups, size: int, kind: str) -> list[bool]:
+        """Marker bit and 2-bit mask type per group: 0 none, 1 or 2 one bit per parameter, 3 all."""
+        mask = [False] * size
+        for g, numbers in enumerate(groups, start=1):
+            self._marker(r, st, f"{kind}_group[{g}].marker_bit")
+            mask_type = r.read(2)
+            if mask_type in (1, 2):
+                for n in numbers:
+                    mask[n - 1] = bool(r.bit())
+            elif mask_type == 3:
+                for n in numbers:
+                    mask[n - 1] = True
+        return mask
+
     # ------------------------------------------------------------------------------------------ FAPs
 
     def _fap_data(self, r: BitReader, st: _State, intra: bool) -> Frame:
         part = st.fap
         if intra:
             part.quant = r.read(5)
-            mask = [False] * NUM_FAPS
-            for g, numbers in enumerate(((1, 2),) + LOW_LEVEL_GROUPS, start=1):
-                self._marker(r, st, f"fap_group[{g}].marker_bit")
-                kind = r.read(2)
-                if kind in (1, 2):
-                    for n in numbers:
-                        mask[n - 1] = bool(r.bit())
-                elif kind == 3:
-                    for n in numbers:
-                        mask[n - 1] = True
-            part.mask = mask
+            part.mask = mask = self._group_masks(r, st, ((1, 2),) + LOW_LEVEL_GROUPS, NUM_FAPS, "fap")
             r.bit()  # fba_suggested_gender
             part.coding_type = r.bit()
             if part.coding_type:
@@ -522,17 +527,7 @@ class FbaDecoder:
         part = st.bap
         if intra:
             part.quant = r.read(5)
-            mask = [False] * NUM_BAPS
-            for g, numbers in enumerate(BAP_GROUPS, start=1):
-                self._marker(r, st, f"bap_group[{g}].marker_bit")
-                kind = r.read(2)
-                if kind in (1, 2):
-                    for b in numbers:
-                        mask[b - 1] = bool(r.bit())
-                elif kind == 3:
-                    for b in numbers:
-                        mask[b - 1] = True
-            part.mask = mask
+            part.mask = mask = self._group_masks(r, st, BAP_GROUPS, NUM_BAPS, "bap")
             r.bit()  # gender
             part.coding_type = r.bit()
             if part.coding_type:
@@ -589,13 +584,6 @@ class FbaDecoder:
                 out[b] = values[i]
         dec.finish()
         return out
-
-
-def _model(models: dict[int, InterModel], key: int, n: int) -> InterModel:
-    model = models.get(key)
-    if model is None:
-        model = models[key] = InterModel(n)
-    return model
 
 
 def decode_bytes(

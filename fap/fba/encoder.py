@@ -17,6 +17,7 @@ from ..errors import FapValueError
 from ..frame import Frame
 from ..table import FAPS, NUM_FAPS
 from .arith import ArithEncoder, InterModel
+from .arith import model_for as _model
 from .tables import (
     DEFAULT_P_RANGE,
     END_CODE,
@@ -355,13 +356,6 @@ class FbaEncoder:
                     seen[2 * i + 1] = d
         enc.finish()
         self._since_intra += 1
-
-
-def _model(models: dict[int, InterModel], key: int, n: int) -> InterModel:
-    model = models.get(key)
-    if model is None:
-        model = models[key] = InterModel(n)
-    return model
 
 
 def encode_sequence(

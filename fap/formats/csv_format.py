@@ -9,11 +9,10 @@ from __future__ import annotations
 import csv
 import io
 import re
-import warnings
 
 import numpy as np
 
-from ..errors import FapError, FapFormatError, FapWarning
+from ..errors import FapError, FapFormatError
 from ..frame import Expression, FapSequence, Frame, SourceInfo, Viseme
 from ..table import FAPS, NUM_FAPS, fap
 from .columns import EXPRESSION_FIELDS, VISEME_FIELDS, number_text
@@ -81,10 +80,7 @@ def read_csv(data: bytes | str, *, source: str | None = None, strict: bool = Fal
             fault = FapFormatError(err.reason, source=source, line=err.line, column=err.column)
             if strict:
                 raise fault from None
-            info.fault = str(fault)
-            message = f"{fault}; kept the {len(frames)} rows before it"
-            info.warnings.append(message)
-            warnings.warn(message, FapWarning, stacklevel=2)
+            info.stop_at(fault, len(frames))
             break
         frames.append(frame)
         times.append(time)

@@ -154,8 +154,7 @@ def read_fap_text(
         fault = FapFormatError(err.reason, source=source, line=err.line, column=err.column)
         if strict:
             raise fault from None
-        info.fault = str(fault)
-        _warn(info, f"{fault}; kept the {len(frames)} frames before it")
+        info.stop_at(fault, len(frames))
     if declared != len(frames) and info.fault is None:
         message = f"the header announces {declared} frames, the file holds {len(frames)}"
         if strict:

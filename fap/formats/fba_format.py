@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
-
-from ..errors import FapWarning
 from ..fba.decoder import decode_bytes
 from ..fba.encoder import encode_sequence
 from ..fba.tables import OBJECT_START_CODES
@@ -36,10 +33,7 @@ def read_fba(data: bytes, *, source: str | None = None, strict: bool = False) ->
         info.warnings.append("no end code: a stream cut between two planes looks like this")
     info.warnings.extend(decoder.warnings)
     if decoder.fault is not None:
-        info.fault = str(decoder.fault)
-        message = f"{decoder.fault}; kept the {len(planes)} frames before it"
-        info.warnings.append(message)
-        warnings.warn(message, FapWarning, stacklevel=2)
+        info.stop_at(decoder.fault, len(planes))
     frames = [p.frame for p in planes if p.frame is not None]
     return FapSequence(frames=frames, fps=decoder.frame_rate, info=info)
 

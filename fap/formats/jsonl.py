@@ -9,12 +9,11 @@ FAPs are keyed by name (numbers are accepted on reading); the header line is opt
 from __future__ import annotations
 
 import json
-import warnings
 
 import numpy as np
 
 from ..conformation import Conformation
-from ..errors import FapError, FapFormatError, FapWarning
+from ..errors import FapError, FapFormatError
 from ..fapu import FAPU
 from ..frame import Expression, FapSequence, Frame, SourceInfo, Viseme
 from ..table import FAPS, NUM_FAPS, fap
@@ -90,10 +89,7 @@ def read_jsonl(data: bytes | str, *, source: str | None = None, strict: bool = F
             fault = FapFormatError(err.reason, source=source, line=err.line, column=err.column)
             if strict:
                 raise fault from None
-            info.fault = str(fault)
-            message = f"{fault}; kept the {len(frames)} frames before it"
-            info.warnings.append(message)
-            warnings.warn(message, FapWarning, stacklevel=2)
+            info.stop_at(fault, len(frames))
             break
     fps = header.get("fps", 25)
     if not isinstance(fps, (int, float)) or isinstance(fps, bool) or not fps > 0:
