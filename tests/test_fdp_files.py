@@ -3,17 +3,10 @@ import pytest
 from fap import FAPU, Conformation, FapFormatError
 from fap.formats.fdp_files import read_conformation, write_visage_fdp, write_xface_fdp
 
-POINTS = {
-    "3.1": (32, 40, 0),
-    "3.3": (32, 28, 0),
-    "3.5": (32, 34, 0),
-    "3.6": (-32, 34, 0),
-    "9.15": (0, -6, 10),
-    "2.2": (0, -24, 8),
-    "8.3": (26.5, -25, 5),
-    "8.4": (-26, -25, 5),
-    "2.1": (0, -60.25, 5),
-}
+from .conftest import POINTS as FACE
+
+# The shared test face with a fractional mouth corner and a chin point, so coordinates round-trip as text.
+POINTS = {**FACE, "8.3": (26.5, -25, 5), "2.1": (0, -60.25, 5)}
 
 
 def test_visage_text_fdp_round_trip():

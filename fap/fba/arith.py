@@ -74,12 +74,11 @@ class ArithDecoder:
         self.low = 0
         self.high = TOP
         self.code = 0
-        # The first 16 bits fill the code register; renormalising from an interval that needs 16 shifts
-        # (low = high = 0 after the loop's first test) reads them through the same destuffing path.
-        self.code = 0
-        self._shift_in(16)
+        self._shift_in(16)  # the code register's first 16 bits, destuffed like every other
 
     def _shift_in(self, n: int) -> None:
+        # The same destuffed read as in _renormalise, which keeps its own inline copy: it is the
+        # decoder's hottest loop and a method call per bit would cost a third of its speed.
         data, nbytes, pos, zeros, code = self.data, self.nbytes, self.pos, self.zeros, self.code
         for _ in range(n):
             if zeros == ZERO_RUN:
