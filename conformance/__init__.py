@@ -1,1 +1,2 @@
-"""Bitstream conformance: reference streams and a checker (issue 3; not yet written)."""
+"""Bitstream conformance: a checker for FBA streams, reference streams with their expected values, and a
+self-test that runs the whole suite against this toolkit's decoder and encoder."""

@@ -9,6 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import fap
+from conformance.records import plane_record
 from fap import Expression, FapSequence, Frame, Viseme
 from fap.bits import BitReader, BitWriter
 from fap.fba.decoder import FbaDecodeError, FbaDecoder, decode_bytes
@@ -17,23 +18,6 @@ from fap.fba.encoder import FbaEncoder, encode_sequence, quantise
 from .conftest import corpus_file
 
 STREAMS = ["vote-unlock", "headmotion_long", "angry_0", "basicMotion"]
-
-
-def as_expected(p):
-    """A decoded plane in the form of the corpus' expected JSON."""
-    f = p.frame
-    return {
-        "index": p.index,
-        "intra": p.intra,
-        "mask": p.mask,
-        "skip": p.skip,
-        "rate_code": list(p.rate_code) if p.rate_code else None,
-        "time_code": list(p.time_code) if p.time_code else None,
-        "fap": {str(k): int(v) for k, v in f.faps.items()} if f else None,
-        "viseme": list(f.viseme.as_tuple()) if f and f.viseme else None,
-        "expression": list(f.expression.as_tuple()) if f and f.expression else None,
-        "bap": {str(k): v for k, v in p.bap.items()} if p.bap is not None else None,
-    }
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +41,7 @@ def test_corpus_stream_decodes_every_frame_exactly(decoded, name):
     assert decoder.frame_rate == expected["frame_rate"]
     assert len(planes) == len(expected["frames"])
     for plane, want in zip(planes, expected["frames"], strict=True):
-        assert as_expected(plane) == want, f"frame {plane.index}"
+        assert plane_record(plane) == want, f"frame {plane.index}"
 
 
 def test_spec_quick_facts(decoded):
@@ -125,7 +109,7 @@ def test_push_decoder_gives_the_same_planes_for_any_chunking(decoded):
             got += decoder.feed(data[pos : pos + n])
             pos += n
         got += decoder.close()
-        assert [as_expected(p) for p in got] == [as_expected(p) for p in planes]
+        assert [plane_record(p) for p in got] == [plane_record(p) for p in planes]
 
 
 def test_a_plane_is_yielded_once_its_bits_have_arrived():
@@ -253,7 +237,7 @@ def test_truncated_stream_keeps_good_frames(decoded):
     got, decoder = decode_bytes(cut)
     assert decoder.fault is not None and "truncated" in str(decoder.fault)
     assert 0 < len(got) < len(planes)
-    assert [as_expected(p) for p in got] == [as_expected(p) for p in planes[: len(got)]]
+    assert [plane_record(p) for p in got] == [plane_record(p) for p in planes[: len(got)]]
     with pytest.raises(FbaDecodeError, match=r"bit \d+: frame \d+ [\w .\[\]]+: the stream is truncated"):
         decode_bytes(cut, strict=True)
     with pytest.warns(fap.FapWarning, match="kept the"):

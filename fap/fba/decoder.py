@@ -10,7 +10,7 @@ import numpy as np
 from ..bits import BitReader
 from ..errors import FapFormatError
 from ..frame import Expression, Frame, Viseme
-from ..table import NUM_FAPS
+from ..table import FAPS, NUM_FAPS
 from .arith import ArithDecoder, InterModel, StuffingError
 from .arith import model_for as _model
 from .tables import (
@@ -47,12 +47,37 @@ class FbaDecodeError(FapFormatError):
     ) -> None:
         self.frame = frame
         self.field = field
+        self.detail = message
         where = []
         if frame is not None:
             where.append(f"frame {frame}")
         if field:
             where.append(field)
         super().__init__(f"{' '.join(where)}: {message}" if where else message, offset=offset, source=source)
+
+
+@dataclass(frozen=True)
+class Notice:
+    """A fault the decoder reads past (a marker bit of 0, odd stuffing, ...): a conformance warning."""
+
+    offset: int
+    frame: int | None
+    field: str
+    message: str
+
+    def __str__(self) -> str:
+        frame = f"frame {self.frame} " if self.frame is not None else ""
+        return f"{frame}{self.field}: {self.message} (bit {self.offset})"
+
+
+@dataclass(frozen=True)
+class TraceEntry:
+    """One field as read: its bit offset, its width (0 for a value an arithmetic segment carries)."""
+
+    offset: int
+    bits: int
+    field: str
+    value: int | str
 
 
 class _NeedMore(Exception):
@@ -107,14 +132,14 @@ class _State:
         self.bap = _Part(mask=[False] * NUM_BAPS)
         self.viseme = [0, 0, 0, 0]  # select1, select2, blend, def
         self.expression = [0, 0, 0, 0, 0, 0]
-        self.warnings: list[str] = []
+        self.notices: list[Notice] = []
 
     def copy(self) -> _State:
         new = _State.__new__(_State)
         new.__dict__ = dict(self.__dict__)
         new.viseme = list(self.viseme)
         new.expression = list(self.expression)
-        new.warnings = list(self.warnings)
+        new.notices = list(self.notices)
         new.fap = _copy_part(self.fap)
         new.bap = _copy_part(self.bap)
         return new
@@ -148,11 +173,16 @@ class FbaDecoder:
 
     ``strict``: a fault raises :class:`FbaDecodeError`. Otherwise decoding stops at the fault, the planes
     before it are kept and ``fault`` holds the error.
+    ``trace``: record every field read in ``trace`` (for bit dumps and conformance checks).
     """
 
-    def __init__(self, *, strict: bool = False, source: str | None = None) -> None:
+    #: The most notices kept: a stream with a broken writer would otherwise repeat one per plane.
+    MAX_NOTICES = 1000
+
+    def __init__(self, *, strict: bool = False, source: str | None = None, trace: bool = False) -> None:
         self.strict = strict
         self.source = source
+        self.trace: list[TraceEntry] | None = [] if trace else None
         self._buf = b""
         self._bitpos = 0  # position in _buf
         self._consumed_bits = 0  # bits dropped from the front of the buffer
@@ -162,8 +192,12 @@ class FbaDecoder:
         self.start_code: int | None = None
 
     @property
+    def notices(self) -> list[Notice]:
+        return self._state.notices
+
+    @property
     def warnings(self) -> list[str]:
-        return self._state.warnings
+        return [str(n) for n in self._state.notices]
 
     @property
     def frame_rate(self) -> float:
@@ -194,12 +228,15 @@ class FbaDecoder:
             reader = BitReader(self._buf, self._bitpos)
             near_end = reader.remaining < _SAFE_PLANE_BITS
             state = self._state.copy() if near_end and not final else self._state
+            mark = len(self.trace) if self.trace is not None else 0
             try:
                 plane = self._step(reader, state, final)
             except _NeedMore:
+                self._untrace(mark)
                 return planes
             except FbaDecodeError as err:
                 if not final and reader.max_pos > reader.nbits:
+                    self._untrace(mark)
                     return planes  # the fault may only be the end of what has arrived: wait for more
                 if reader.pos > reader.nbits:  # what failed was the zeros past the end: say so
                     err = FbaDecodeError(
@@ -211,6 +248,7 @@ class FbaDecoder:
                 self._fail(err)
                 return planes
             if not final and reader.max_pos > reader.nbits:
+                self._untrace(mark)
                 return planes  # its look-ahead ran past the data: decode again when more arrives
             if reader.pos > reader.nbits:
                 self._fail(
@@ -227,6 +265,35 @@ class FbaDecoder:
             if plane is not None:
                 planes.append(plane)
         return planes
+
+    def _untrace(self, mark: int) -> None:
+        """Forget the fields of a plane that will be decoded again once more bytes arrive."""
+        if self.trace is not None:
+            del self.trace[mark:]
+
+    def _read(self, r: BitReader, n: int, fld: str) -> int:
+        """Read an n-bit header field, recording it when tracing."""
+        if self.trace is None:
+            return r.read(n)
+        at = self._consumed_bits + r.pos
+        value = r.read(n)
+        self.trace.append(TraceEntry(at, n, fld, value))
+        return value
+
+    def _note(self, st: _State, offset: int, fld: str, message: str) -> None:
+        if len(st.notices) < self.MAX_NOTICES:
+            st.notices.append(Notice(self._consumed_bits + offset, st.index, fld, message))
+
+    def _start_code(self, r: BitReader, st: _State, fld: str) -> int:
+        """Stuffing up to the next byte boundary (checked: a 0 then 1s), then a 32-bit start code."""
+        at = r.pos
+        n = 8 - (at & 7)
+        stuffing = r.read(n)
+        if stuffing != (1 << (n - 1)) - 1:
+            self._note(st, at, "stuffing", f"expected 0{'1' * (n - 1)} before {fld}, got {stuffing:0{n}b}")
+        if self.trace is not None:
+            self.trace.append(TraceEntry(self._consumed_bits + at, n, "stuffing", f"{stuffing:0{n}b}"))
+        return self._read(r, 32, fld)
 
     def _fail(self, err: FbaDecodeError) -> None:
         err.source = self.source
@@ -245,7 +312,7 @@ class FbaDecoder:
                 if final:
                     raise self._error(r, st, "fba_object_start_code", "the stream ends before its start code")
                 raise _NeedMore
-            code = r.read(32)
+            code = self._read(r, 32, "fba_object_start_code")
             if code not in OBJECT_START_CODES:
                 raise FbaDecodeError(
                     f"not an FBA stream: expected start code 0x000001BA (or 0x00000101), got 0x{code:08X}",
@@ -270,23 +337,25 @@ class FbaDecoder:
                     raise _NeedMore
                 after = r.pos + aligned + 32
                 if after + 32 <= r.nbits and BitReader(r.data, after).read(32) == END_CODE:
-                    r.pos = after
-                    aligned = 0
-                    peek = END_CODE
-                elif after + 8 > r.nbits:
-                    r.pos = after
+                    self._start_code(r, st, "fba_object_plane_start_code")
+                    self._read(r, 32, "end_code")
+                    return self._ended(r, st)
+                if after + 8 > r.nbits:
+                    self._start_code(r, st, "fba_object_plane_start_code")
                     self.end = "end_of_data"
                     return None
             if peek == END_CODE:
-                r.pos += aligned + 32
-                self.end = "end_code"
-                if r.remaining >= 8:
-                    st.warnings.append(f"{r.remaining // 8} bytes after the end code were ignored")
-                return None
+                self._start_code(r, st, "end_code")
+                return self._ended(r, st)
         if final and self._only_padding(r):
             self.end = "end_of_data"
             return None
         return self._plane(r, st)
+
+    def _ended(self, r: BitReader, st: _State) -> None:
+        self.end = "end_code"
+        if r.remaining >= 8:
+            self._note(st, r.pos, "end_code", f"{r.remaining // 8} bytes after the end code were ignored")
 
     @staticmethod
     def _only_padding(r: BitReader) -> bool:
@@ -306,32 +375,38 @@ class FbaDecoder:
         )
 
     def _marker(self, r: BitReader, st: _State, fld: str) -> None:
-        if r.bit() != 1:
-            message = f"{fld}: marker bit is 0 at bit {self._consumed_bits + r.pos - 1}"
+        if self._read(r, 1, fld) != 1:
+            r.pos -= 1
             if self.strict:
                 raise self._error(r, st, fld, "marker bit is 0, expected 1")
-            if len(st.warnings) < 100:
-                st.warnings.append(f"frame {st.index} {message}")
+            self._note(st, r.pos, fld, "marker bit is 0, expected 1")
+            r.pos += 1
 
     def _temporal(self, r: BitReader, st: _State, intra: bool, prefix: str):
         rate_code = time_code = None
+        rd = self._read
         if intra:
-            if r.bit():
-                rate_code = (r.read(8), r.read(4), r.bit())
+            if rd(r, 1, f"{prefix}.is_frame_rate"):
+                rate_code = (
+                    rd(r, 8, f"{prefix}.frame_rate"),
+                    rd(r, 4, f"{prefix}.seconds"),
+                    rd(r, 1, f"{prefix}.frequency_offset"),
+                )
                 rate = rate_code[0] + rate_code[1] / 16
                 if rate_code[2]:
                     rate *= 1000 / 1001
                 if rate <= 0:
                     raise self._error(r, st, f"{prefix}.frame_rate", "frame rate 0 is not allowed")
                 st.rate = rate
-            if r.bit():
-                hours, minutes = r.read(5), r.read(6)
+            if rd(r, 1, f"{prefix}.is_time_code"):
+                hours = rd(r, 5, f"{prefix}.time_code_hours")
+                minutes = rd(r, 6, f"{prefix}.time_code_minutes")
                 self._marker(r, st, f"{prefix}.time_code.marker_bit")
-                time_code = (hours, minutes, r.read(6))
+                time_code = (hours, minutes, rd(r, 6, f"{prefix}.time_code_seconds"))
         skip = 0
-        if r.bit():
+        if rd(r, 1, f"{prefix}.skip_frames"):
             while True:
-                part = r.read(4)
+                part = rd(r, 4, f"{prefix}.number_of_frames_to_skip")
                 skip += part
                 if part != 15:
                     break
@@ -344,9 +419,11 @@ class FbaDecoder:
     def _plane(self, r: BitReader, st: _State) -> Plane:
         start = self._consumed_bits + r.pos
         if r.peek_bytealigned(32) in PLANE_START_CODES:
-            r.pos += 8 - (r.pos & 7) + 32
-        intra = bool(r.bit())
-        mask = r.read(2)
+            self._start_code(r, st, "fba_object_plane_start_code")
+        if self.trace is not None:
+            self.trace.append(TraceEntry(self._consumed_bits + r.pos, 0, "plane", st.index))
+        intra = bool(self._read(r, 1, "is_intra"))
+        mask = self._read(r, 2, "fba_object_mask")
         if mask == 0:
             raise self._error(r, st, "fba_object_mask", "object mask 0 (neither FAPs nor BAPs)")
         rate_code = time_code = None
@@ -394,10 +471,13 @@ class FbaDecoder:
         mask = [False] * size
         for g, numbers in enumerate(groups, start=1):
             self._marker(r, st, f"{kind}_group[{g}].marker_bit")
-            mask_type = r.read(2)
+            at = r.pos
+            mask_type = self._read(r, 2, f"{kind}_group[{g}].mask_type")
             if mask_type in (1, 2):
                 for n in numbers:
-                    mask[n - 1] = bool(r.bit())
+                    mask[n - 1] = bool(self._read(r, 1, f"{kind}_group[{g}].{kind}[{n}]"))
+                if not any(mask[n - 1] for n in numbers):
+                    self._note(st, at, f"{kind}_group[{g}].mask_type", f"type {mask_type} selects nothing")
             elif mask_type == 3:
                 for n in numbers:
                     mask[n - 1] = True
@@ -408,10 +488,10 @@ class FbaDecoder:
     def _fap_data(self, r: BitReader, st: _State, intra: bool) -> Frame:
         part = st.fap
         if intra:
-            part.quant = r.read(5)
+            part.quant = self._read(r, 5, "fap_quant")
             part.mask = mask = self._group_masks(r, st, ((1, 2),) + LOW_LEVEL_GROUPS, NUM_FAPS, "fap")
-            r.bit()  # fba_suggested_gender
-            part.coding_type = r.bit()
+            self._read(r, 1, "fba_suggested_gender")
+            part.coding_type = self._read(r, 1, "fba_object_coding_type")
             if part.coding_type:
                 r.pos -= 1  # report the field's own position
                 raise self._error(r, st, "fba_object_coding_type", "coding type 1 (DCT) is not supported")
@@ -428,6 +508,7 @@ class FbaDecoder:
         viseme = expression = None
         if mask[0]:
             v = st.viseme
+            seg = r.pos
             dec = ArithDecoder(r)
             if intra:
                 v[0], v[1] = dec.intra(15), dec.intra(15)
@@ -438,10 +519,12 @@ class FbaDecoder:
                 v[1] += dec.inter(_model(m, -2, 29)) - 14
                 v[2] += (dec.inter(_model(m, -3, 2 * bmax + 1)) - bmax) * (q or 1)
             dec.finish()
-            v[3] = r.bit()
+            self._segment(r, seg, "viseme_segment", ("viseme_select1", "viseme_select2", "viseme_blend"), v)
+            v[3] = self._read(r, 1, "viseme_def")
             viseme = self._structured(r, st, Viseme, v, "viseme")
         if mask[1]:
             e = st.expression
+            seg = r.pos
             dec = ArithDecoder(r)
             if intra:
                 e[0], e[1] = dec.intra(7), dec.intra(bmax + 1) * (q or 1)
@@ -453,9 +536,14 @@ class FbaDecoder:
                 e[2] += dec.inter(_model(m, -6, 13)) - 6
                 e[3] += (dec.inter(_model(m, -7, 2 * bmax + 1)) - bmax) * (q or 1)
             dec.finish()
-            e[4], e[5] = r.bit(), r.bit()
+            names = ("expression_select1", "expression_intensity1")
+            names += ("expression_select2", "expression_intensity2")
+            self._segment(r, seg, "expression_segment", names, e)
+            e[4] = self._read(r, 1, "init_face")
+            e[5] = self._read(r, 1, "expression_def")
             expression = self._structured(r, st, Expression, e, "expression")
         values = part.values
+        seg = r.pos
         dec = ArithDecoder(r)
         if intra:
             for i in range(2, NUM_FAPS):
@@ -475,11 +563,24 @@ class FbaDecoder:
             for i, model, pmin, step in part.plan:
                 values[i] += (inter(model) + pmin) * step
         dec.finish()
+        if self.trace is not None:
+            masked = [i for i in range(2, NUM_FAPS) if mask[i]]
+            names = [f"fap[{i + 1}] {FAPS[i].name}" for i in masked]
+            self._segment(r, seg, "fap_segment", names, values, masked)
         vals = np.zeros(NUM_FAPS)
         for i, v in values.items():
             if mask[i]:
                 vals[i] = v
         return Frame(vals, mask, viseme=viseme, expression=expression, index=st.number)
+
+    def _segment(self, r: BitReader, start: int, fld: str, names, values, keys=None) -> None:
+        """Trace an arithmetic segment: its extent, then the values it carried (width 0)."""
+        if self.trace is None:
+            return
+        at = self._consumed_bits + start
+        self.trace.append(TraceEntry(at, r.pos - start, fld, f"{r.pos - start} bits"))
+        for name, key in zip(names, keys if keys is not None else range(len(names)), strict=True):
+            self.trace.append(TraceEntry(at, 0, name, values[key]))
 
     def _structured(self, r, st, kind, fields, what):
         # blend/intensity = symbol x fap_quant may reach 64 (e.g. 32 x 2); the standard's scale ends at 63.
@@ -504,7 +605,7 @@ class FbaDecoder:
                 ]
                 for i in range(NUM_FAPS)
             ]
-        flags = r.read(4)
+        flags = self._read(r, 4, "is_i_new_max.is_i_new_min.is_p_new_max.is_p_new_min")
         names = ("i_max", "i_min", "p_max", "p_min")
         for k in range(4):
             if not flags >> (3 - k) & 1:
@@ -518,7 +619,7 @@ class FbaDecoder:
                     self._marker(r, st, f"new_minmax.{names[k]}.marker_bit")
                 j += 1
                 if part.mask[n - 1]:
-                    m = r.read(5) * 60 // scale
+                    m = self._read(r, 5, f"new_minmax.{names[k]}[{n}]") * 60 // scale
                     part.ranges[n - 1][slot] = m if slot % 2 else -m
 
     # ------------------------------------------------------------------------------------------ BAPs
@@ -526,14 +627,14 @@ class FbaDecoder:
     def _bap_data(self, r: BitReader, st: _State, intra: bool) -> dict[int, int]:
         part = st.bap
         if intra:
-            part.quant = r.read(5)
+            part.quant = self._read(r, 5, "bap_quant")
             part.mask = mask = self._group_masks(r, st, BAP_GROUPS, NUM_BAPS, "bap")
-            r.bit()  # gender
-            part.coding_type = r.bit()
+            self._read(r, 1, "bap_suggested_gender")
+            part.coding_type = self._read(r, 1, "bap_coding_type")
             if part.coding_type:
                 raise self._error(r, st, "bap_coding_type", "coding type 1 (DCT) is not supported")
             scale = BAP_PRED_SCALE[part.quant] or 1
-            flags = r.read(4)
+            flags = self._read(r, 4, "bap_is_i_new_max.is_i_new_min.is_p_new_max.is_p_new_min")
             if part.ranges is None:
                 part.ranges = [
                     [
@@ -545,7 +646,7 @@ class FbaDecoder:
                     for lo, hi, plo, phi in BAP_DEFAULT_RANGE
                 ]
                 if not flags:
-                    st.warnings.append("the stream sends no BAP ranges: assumed the default +-1860")
+                    self._note(st, r.pos, "bap_new_minmax", "no BAP ranges sent: assumed the default +-1860")
             for k in range(4):
                 if not flags >> (3 - k) & 1:
                     continue
@@ -555,7 +656,7 @@ class FbaDecoder:
                         if j % 4 == 0:
                             self._marker(r, st, "bap_new_minmax.marker_bit")
                         if mask[b - 1]:
-                            m = r.read(5) * 60 // scale
+                            m = self._read(r, 5, f"bap_new_minmax[{b}]") * 60 // scale
                             part.ranges[b - 1][slot] = m if slot % 2 else -m
             part.seen_intra = True
             part.models = {}
@@ -563,6 +664,7 @@ class FbaDecoder:
             raise self._error(r, st, "is_intra", "a BAP P-plane before any BAP I-plane")
         scale = BAP_PRED_SCALE[part.quant]
         values = part.values
+        seg = r.pos
         dec = ArithDecoder(r)
         out: dict[int, int] = {}
         for numbers in BAP_GROUPS:
@@ -583,6 +685,7 @@ class FbaDecoder:
                     values[i] = values.get(i, 0) + (d * step if step else d)
                 out[b] = values[i]
         dec.finish()
+        self._segment(r, seg, "bap_segment", [f"bap[{b}]" for b in out], out, list(out))
         return out
 
 

@@ -64,6 +64,8 @@ class FbaEncoder:
     ``intra_interval``: an I-plane at least every this many frames (random access, late joiners).
     ``start_codes``: "none", "intra" (a plane start code before every I-plane) or "all" (before every
     plane: independently locatable planes for packet transports).
+    ``time_codes``: every I-plane carries a time code, the frame's time in whole seconds (a decoder
+    takes the I-plane's time from it).
     """
 
     def __init__(
@@ -73,6 +75,7 @@ class FbaEncoder:
         frame_rate: float = 25.0,
         intra_interval: int | None = None,
         start_codes: str = "none",
+        time_codes: bool = False,
     ) -> None:
         if not (isinstance(fap_quant, int) and 0 <= fap_quant <= 31):
             raise FapValueError(f"fap_quant must be an integer in 0..31, got {fap_quant!r}")
@@ -84,6 +87,8 @@ class FbaEncoder:
         self.rate = rate_code(frame_rate)
         self.intra_interval = intra_interval
         self.start_codes = start_codes
+        self.time_codes = time_codes
+        self.fps = frame_rate
         self.w = BitWriter()
         self.w.write(OBJECT_START_CODE, 32)
         self._mask: list[bool] | None = None
@@ -123,9 +128,9 @@ class FbaEncoder:
             intra = True
         else:
             intra = False
-        skip = 0
-        if self._last_index is not None and frame.index > self._last_index + 1:
-            skip = frame.index - self._last_index - 1
+        # Skipped frames keep frame numbers: a first frame numbered 5 is sent as 5 skipped, then a plane.
+        previous = -1 if self._last_index is None else self._last_index
+        skip = max(0, frame.index - previous - 1)
         self._last_index = frame.index
         if intra:
             self._intra_plane(frame, levels, mask, skip)
@@ -193,7 +198,7 @@ class FbaEncoder:
         scale = self.q or 1
         return (63 + scale // 2) // scale
 
-    def _header(self, intra: bool, skip: int) -> None:
+    def _header(self, intra: bool, skip: int, frame: Frame) -> None:
         w = self.w
         if not self._after_flush and (self.start_codes == "all" or (self.start_codes == "intra" and intra)):
             w.stuff_to_byte()
@@ -207,7 +212,16 @@ class FbaEncoder:
             w.write(fr, 8)
             w.write(sec, 4)
             w.bit(off)
-            w.bit(0)  # no time code
+            w.bit(self.time_codes)
+            if self.time_codes:
+                time = frame.time if frame.time is not None else frame.index / self.fps
+                seconds = int(time)
+                if not 0 <= seconds < 32 * 3600:
+                    raise FapValueError(f"a time code holds 0..31:59:59, got {time:g} s")
+                w.write(seconds // 3600, 5)
+                w.write(seconds // 60 % 60, 6)
+                w.bit(1)  # marker
+                w.write(seconds % 60, 6)
         if skip:
             w.bit(1)
             while True:
@@ -222,7 +236,7 @@ class FbaEncoder:
     def _intra_plane(self, frame: Frame, levels: list[int], mask: list[bool], skip: int) -> None:
         w, q = self.w, self.q
         scale = q or 1
-        self._header(True, skip)
+        self._header(True, skip, frame)
         w.write(q, 5)
         for numbers in ((1, 2),) + LOW_LEVEL_GROUPS:
             w.bit(1)  # marker
@@ -312,7 +326,7 @@ class FbaEncoder:
 
     def _p_plane(self, frame: Frame, diffs: list[int], mask: list[bool], skip: int) -> None:
         w, q = self.w, self.q
-        self._header(False, skip)
+        self._header(False, skip, frame)
         models = self._models
         bmax = self._bmax()
         scale = q or 1
@@ -365,11 +379,19 @@ def encode_sequence(
     frame_rate: float = 25.0,
     intra_interval: int | None = None,
     start_codes: str = "none",
+    time_codes: bool = False,
+    intra: list[bool] | None = None,
 ) -> bytes:
-    """A whole stream from frames known in advance: P ranges fitted exactly to each run of P-planes."""
+    """A whole stream from frames known in advance: P ranges fitted exactly to each run of P-planes.
+
+    ``intra``: a list to fill with, per frame, whether it became an I-plane."""
     frames = list(frames)
     options = dict(
-        fap_quant=fap_quant, frame_rate=frame_rate, intra_interval=intra_interval, start_codes=start_codes
+        fap_quant=fap_quant,
+        frame_rate=frame_rate,
+        intra_interval=intra_interval,
+        start_codes=start_codes,
+        time_codes=time_codes,
     )
     # Pass 1: the widest P ranges, to learn where the I-planes fall and which P levels each run needs.
     probe = FbaEncoder(**options)
@@ -395,6 +417,9 @@ def encode_sequence(
     encoder._planned = [{i: (lo, hi) for i, (lo, hi) in run.items()} for run in runs]
     out = bytearray()
     for frame in frames:
+        before = encoder.intra_planes
         out += encoder.encode(frame)
+        if intra is not None:
+            intra.append(encoder.intra_planes != before)
     out += encoder.close()
     return bytes(out)

@@ -1,0 +1,115 @@
+"""Checking an FBA stream's syntax and semantics; every violation names its bit offset and field path.
+
+Errors stop decoding (the stream is not valid from there on). Warnings are faults a decoder can read
+past (a marker bit of 0, odd stuffing, bytes after the end code, a mask type that selects nothing);
+``strict`` counts them as failures. Notes are facts worth knowing that the standard allows (old start
+code values, no end code, negative values of unidirectional FAPs as real encoders write them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from fap.fba.decoder import FbaDecoder, Plane
+from fap.fba.tables import OBJECT_START_CODE
+from fap.table import FAPS
+
+
+@dataclass(frozen=True)
+class Violation:
+    severity: str  # "error", "warning" or "note"
+    offset: int
+    frame: int | None
+    field: str
+    message: str
+
+    def __str__(self) -> str:
+        frame = f"frame {self.frame}" if self.frame is not None else ""
+        return f"bit {self.offset:>9}  {frame:<11} {self.field}: {self.severity}: {self.message}"
+
+    def as_dict(self) -> dict:
+        return {k: getattr(self, k) for k in ("severity", "offset", "frame", "field", "message")}
+
+
+@dataclass
+class Report:
+    source: str
+    planes: list[Plane] = field(default_factory=list)
+    violations: list[Violation] = field(default_factory=list)
+    end: str | None = None
+    bits: int = 0
+
+    def count(self, severity: str) -> int:
+        return sum(v.severity == severity for v in self.violations)
+
+    def conforms(self, strict: bool = False) -> bool:
+        return self.count("error") == 0 and not (strict and self.count("warning"))
+
+    def summary(self, strict: bool = False) -> str:
+        verdict = "conforms" if self.conforms(strict) else "does NOT conform"
+        counts = ", ".join(f"{self.count(s)} {s}s" for s in ("error", "warning", "note"))
+        frames = sum(p.frame is not None or p.bap is not None for p in self.planes)
+        size = f"{len(self.planes)} planes, {frames} frames, {self.bits} bits"
+        return f"{self.source}: {verdict} ({size}; {counts})"
+
+
+def check_stream(data: bytes, *, source: str = "<bytes>") -> Report:
+    decoder = FbaDecoder(source=source)
+    planes = decoder.feed(data, last=True)
+    report = Report(source, planes, end=decoder.end, bits=8 * len(data))
+    out = report.violations
+    out.extend(Violation("warning", n.offset, n.frame, n.field, n.message) for n in decoder.notices)
+    if decoder.fault is not None:
+        err = decoder.fault
+        out.append(Violation("error", err.offset or 0, err.frame, err.field or "stream", err.detail))
+        return _sorted(report)
+    if decoder.start_code is not None and decoder.start_code != OBJECT_START_CODE:
+        out.append(
+            Violation(
+                "note",
+                0,
+                None,
+                "fba_object_start_code",
+                f"old start code value 0x{decoder.start_code:08X} (0x{OBJECT_START_CODE:08X} is current)",
+            )
+        )
+    if decoder.end == "end_of_data":
+        out.append(Violation("note", 8 * len(data), None, "end_code", "no end code: the data just ends"))
+    _check_semantics(planes, out)
+    return _sorted(report)
+
+
+def _check_semantics(planes: list[Plane], out: list[Violation]) -> None:
+    negative: dict[int, list] = {}  # unidirectional FAP -> [count, first plane, first offset, value]
+    last_time_code = None
+    for p in planes:
+        if p.time_code is not None:
+            seconds = p.time_code[0] * 3600 + p.time_code[1] * 60 + p.time_code[2]
+            if not p.time_code[1] < 60 or not p.time_code[2] < 60:
+                message = f"{p.time_code} is not a time of day"
+                out.append(Violation("warning", p.offset, p.index, "time_code", message))
+            if last_time_code is not None and seconds < last_time_code:
+                out.append(Violation("warning", p.offset, p.index, "time_code", "time code goes backwards"))
+            last_time_code = seconds
+        if p.frame is None:
+            continue
+        for n, v in p.frame.faps.items():
+            if v < 0 and FAPS[n - 1].unidirectional:
+                entry = negative.setdefault(n, [0, p.index, p.offset, int(v)])
+                entry[0] += 1
+    for n, (count, frame, offset, value) in sorted(negative.items()):
+        spec = FAPS[n - 1]
+        out.append(
+            Violation(
+                "note",
+                offset,
+                frame,
+                f"fap[{n}] {spec.name}",
+                f"a unidirectional FAP is negative in {count} frames (first {value})",
+            )
+        )
+
+
+def _sorted(report: Report) -> Report:
+    report.violations.sort(key=lambda v: (v.offset, v.severity))
+    return report

@@ -1,0 +1,66 @@
+"""fap-dump: an annotated bit dump of an FBA stream, ``offset  field = value``, plane by plane."""
+
+from __future__ import annotations
+
+from ..errors import FapError
+from ..fba.decoder import FbaDecoder
+from ..formats.fba_format import looks_like_fba
+from ..io import load_bytes
+from .common import EXIT_BAD_INPUT, EXIT_OK, entry, parser
+
+
+def _planes(text: str) -> range:
+    first, _, last = text.partition(":")
+    try:
+        a = int(first) if first else 0
+        b = int(last) if last else (a + 1 if not _ else 1 << 62)
+    except ValueError:
+        raise FapError(f"--planes takes N, A:B, A: or :B, got {text!r}") from None
+    return range(a, b)
+
+
+def main(argv: list[str]) -> int:
+    p = parser(
+        "fap-dump",
+        "Print every field of an FBA stream with its bit offset: 'offset  field = value'. Widths in"
+        " brackets; the values an arithmetic segment carries follow the segment, indented.",
+    )
+    p.add_argument("file", metavar="FILE", help="the stream ('-' for stdin)")
+    p.add_argument("--planes", metavar="A:B", help="only these planes (e.g. 0:10, 5, 100:)")
+    args = p.parse_args(argv)
+    data, source = load_bytes(args.file)
+    if not looks_like_fba(data):
+        raise FapError(f"{source or args.file}: not an FBA bitstream")
+    decoder = FbaDecoder(source=source, trace=True)
+    decoder.feed(data, last=True)
+    wanted = _planes(args.planes) if args.planes else None
+    plane = None  # the plane the fields belong to; None before the first
+    for e in decoder.trace:
+        if e.field == "plane":
+            plane = e.value
+            if wanted is None or plane in wanted:
+                print(f"# plane {plane}")
+            continue
+        if wanted is not None and (0 if plane is None else plane) not in wanted:
+            continue
+        if e.bits == 32:
+            value = f"0x{e.value:08X}"
+        elif "new_max" in e.field:
+            value = f"{e.value:04b}"  # the four flags, one per bit
+        else:
+            value = e.value
+        width = f"[{e.bits}]" if e.bits else "   "
+        indent = "    " if e.bits == 0 else ""
+        print(f"{e.offset:>9} {width:>5}  {indent}{e.field} = {value}")
+    if decoder.fault is not None:
+        print(f"# fault: {decoder.fault}")
+        return EXIT_BAD_INPUT
+    print(f"# end: {decoder.end} at bit {8 * len(data)}")
+    return EXIT_OK
+
+
+script = entry("fap-dump", main)
+
+
+if __name__ == "__main__":
+    script()
