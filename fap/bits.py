@@ -119,3 +119,11 @@ class BitWriter:
         if self._count:
             return bytes(self._out) + bytes([(self._acc << (8 - self._count)) & 0xFF])
         return bytes(self._out)
+
+
+def raw_bits(data: bytes, offset: int, n: int) -> str:
+    """The n bits at ``offset`` as a string of 0s and 1s (for bit dumps). Decoding itself never needs
+    bitstring: the plain integer reader above is several times faster."""
+    from bitstring import Bits
+
+    return Bits(data)[offset : offset + n].bin

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..bits import raw_bits
 from ..errors import FapError
 from ..fba.decoder import FbaDecoder
 from ..formats.fba_format import looks_like_fba
@@ -27,6 +28,7 @@ def main(argv: list[str]) -> int:
     )
     p.add_argument("file", metavar="FILE", help="the stream ('-' for stdin)")
     p.add_argument("--planes", metavar="A:B", help="only these planes (e.g. 0:10, 5, 100:)")
+    p.add_argument("--raw", action="store_true", help="show each header field's bits too")
     args = p.parse_args(argv)
     data, source = load_bytes(args.file)
     if not looks_like_fba(data):
@@ -51,7 +53,8 @@ def main(argv: list[str]) -> int:
             value = e.value
         width = f"[{e.bits}]" if e.bits else "   "
         indent = "    " if e.bits == 0 else ""
-        print(f"{e.offset:>9} {width:>5}  {indent}{e.field} = {value}")
+        raw = f"  ({raw_bits(data, e.offset, e.bits)})" if args.raw and 0 < e.bits <= 32 else ""
+        print(f"{e.offset:>9} {width:>5}  {indent}{e.field} = {value}{raw}")
     if decoder.fault is not None:
         print(f"# fault: {decoder.fault}")
         return EXIT_BAD_INPUT
