@@ -5,6 +5,7 @@ python tools/bench_fba.py            (reads ../shared/corpus/fba/ beside the rep
 
 from __future__ import annotations
 
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -20,13 +21,18 @@ CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus" / "fba"
 TRACKED = (3, 4, 5, 6, 7, 12, 13, 19, 20, 31, 32, 33, 34, 35, 36, 48, 49, 50)
 
 
-def best(fn, repeat: int = 3) -> float:
+def timed(fn, repeat: int = 7) -> tuple[float, float]:
+    """(best, median) seconds of ``repeat`` runs: this machine's speed varies by +-20 % from run to run."""
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t)
-    return min(times)
+    return min(times), statistics.median(times)
+
+
+def rate(n: int, times: tuple[float, float]) -> str:
+    return f"{n / times[0]:,.0f} frames/s best, {n / times[1]:,.0f} median"
 
 
 def tracked_like(seconds: float = 60.0, fps: int = 30) -> list[Frame]:
@@ -52,8 +58,7 @@ def main() -> int:
     data = path.read_bytes()
     planes, dec = decode_bytes(data)
     n = len(planes)
-    dt = best(lambda: decode_bytes(data))
-    print(f"decode headmotion_long.fba (68 FAPs): {n} frames in {dt:.3f} s = {n / dt:,.0f} frames/s")
+    print(f"decode headmotion_long.fba (68 FAPs, {n} frames): {rate(n, timed(lambda: decode_bytes(data)))}")
     frames = [p.frame for p in planes]
     q = planes[0].fap_quant
     out = encode_sequence(frames, fap_quant=q, frame_rate=dec.frame_rate)
@@ -63,8 +68,8 @@ def main() -> int:
         f"re-encode at fap_quant {q}: {len(out):,} bytes = {len(out) / len(data):.3f} x the original "
         f"{len(data):,}; exact reconstruction: {exact}"
     )
-    dt = best(lambda: encode_sequence(frames, fap_quant=q, frame_rate=dec.frame_rate), 1)
-    print(f"encode headmotion (two passes, look-ahead ranges): {n / dt:,.0f} frames/s")
+    dt = timed(lambda: encode_sequence(frames, fap_quant=q, frame_rate=dec.frame_rate), 3)
+    print(f"encode headmotion (two passes, look-ahead ranges): {rate(n, dt)}")
     track = tracked_like()
     for quant in (1, 2, 4):
         stream = encode_sequence(track, fap_quant=quant, frame_rate=30)
@@ -73,10 +78,9 @@ def main() -> int:
             f"18-FAP tracked-like sequence, 30 fps, fap_quant {quant}: {len(stream) * 8 / seconds:,.0f} bit/s"
         )
     stream = encode_sequence(track, fap_quant=1, frame_rate=30)
-    dt = best(lambda: decode_bytes(stream))
-    print(f"decode the 18-FAP stream: {len(track) / dt:,.0f} frames/s")
-    dt = best(lambda: encode_sequence(track, fap_quant=1, frame_rate=30), 1)
-    print(f"encode the 18-FAP stream: {len(track) / dt:,.0f} frames/s")
+    print(f"decode the 18-FAP stream: {rate(len(track), timed(lambda: decode_bytes(stream)))}")
+    dt = timed(lambda: encode_sequence(track, fap_quant=1, frame_rate=30), 3)
+    print(f"encode the 18-FAP stream: {rate(len(track), dt)}")
     return 0
 
 

@@ -8,6 +8,8 @@ decoder drops. At a segment's end the decoder gives back 14 of its 16 look-ahead
 
 from __future__ import annotations
 
+from bisect import bisect_left
+
 import numpy as np
 
 from ..bits import BitReader, BitWriter
@@ -23,23 +25,89 @@ class StuffingError(ValueError):
 
 
 class InterModel:
-    """Adaptive frequencies; ``neg[s] = -cumul[s]`` (increasing), so a search is one searchsorted."""
+    """An adaptive model: the count of symbol s is ``1 + extra[s]``.
 
-    __slots__ = ("n", "neg", "total")
+    While few symbols have been counted it is *sparse*: the symbols seen, sorted, with their extras, so
+    that a search costs a few steps however large the alphabet (most FAPs of a real stream repeat a
+    handful of differences). Past ``SPARSE_LIMIT`` distinct symbols it turns *dense*: ``neg[s] =
+    -cumul[s]`` (increasing), so a search is one ``searchsorted``. Both give the same counts.
+    """
+
+    __slots__ = ("n", "neg", "total", "syms", "extra")
+
+    SPARSE_LIMIT = 12
 
     def __init__(self, n: int) -> None:
         self.n = n
-        self.neg = -np.arange(n, -1, -1, dtype=np.int64)  # cumul[j] = n - j
         self.total = n
+        self.neg: np.ndarray | None = None
+        self.syms: list[int] = []
+        self.extra: list[int] = []
+
+    def copy(self) -> InterModel:
+        m = InterModel.__new__(InterModel)
+        m.n, m.total, m.syms, m.extra = self.n, self.total, list(self.syms), list(self.extra)
+        m.neg = None if self.neg is None else self.neg.copy()
+        return m
+
+    def find(self, c: int) -> tuple[int, int, int]:
+        """Sparse search: the largest s with cumul[s] > c, and (cumul[s], cumul[s + 1]).
+
+        Between counted symbols every count is 1, so there cumul[j] = n - j + (extras of symbols >= j);
+        walk the counted symbols from the top down."""
+        n, syms, extra = self.n, self.syms, self.extra
+        acc = 0  # extras of the symbols above the current segment
+        upper = n
+        for i in range(len(syms) - 1, -1, -1):
+            t = syms[i]
+            j = n + acc - c - 1  # the largest j in this segment with cumul[j] > c
+            if j > t:
+                s = j if j < upper else upper - 1
+                return s, n - s + acc, n - s - 1 + acc
+            x = extra[i]
+            acc += x
+            if n - t + acc > c:
+                return t, n - t + acc, n - t - 1 + acc - x
+            upper = t
+        s = n + acc - c - 1
+        if s >= upper:
+            s = upper - 1
+        elif s < 0:  # only corrupt data gets here
+            s = 0
+        return s, n - s + acc, n - s - 1 + acc
 
     def update(self, s: int) -> None:
         """Count symbol s (halving first when the total has reached the maximum)."""
         if self.total == MAX_FREQUENCY:
             self.halve()
-        self.neg[: s + 1] -= 1
+        if self.neg is not None:
+            self.neg[: s + 1] -= 1
+        else:
+            syms = self.syms
+            i = bisect_left(syms, s)
+            if i < len(syms) and syms[i] == s:
+                self.extra[i] += 1
+            else:
+                syms.insert(i, s)
+                self.extra.insert(i, 1)
+                if len(syms) > self.SPARSE_LIMIT:
+                    self._densify()
         self.total += 1
 
+    def _densify(self) -> None:
+        freq = np.ones(self.n, dtype=np.int64)
+        freq[self.syms] += self.extra
+        self.neg = -np.concatenate((np.cumsum(freq[::-1])[::-1], [0]))
+        self.syms, self.extra = [], []
+
     def halve(self) -> None:
+        """Every count f becomes (f + 1) // 2; a count of 1 stays 1, so extra becomes extra // 2."""
+        if self.neg is None:
+            kept = [(t, x // 2) for t, x in zip(self.syms, self.extra, strict=True) if x >= 2]
+            self.syms = [t for t, _ in kept]
+            self.extra = [x for _, x in kept]
+            self.total = self.n + sum(self.extra)
+            return
         cumul = -self.neg
         freq = (cumul[:-1] - cumul[1:] + 1) // 2
         cumul = np.concatenate((np.cumsum(freq[::-1])[::-1], [0]))
@@ -48,7 +116,11 @@ class InterModel:
 
     def bounds(self, s: int) -> tuple[int, int]:
         """(cumul[s], cumul[s + 1]): the counts above and below symbol s."""
-        return -int(self.neg[s]), -int(self.neg[s + 1])
+        if self.neg is not None:
+            return -int(self.neg[s]), -int(self.neg[s + 1])
+        above = sum(x for t, x in zip(self.syms, self.extra, strict=True) if t >= s)
+        here = self.extra[self.syms.index(s)] if s in self.syms else 0
+        return self.n - s + above, self.n - s - 1 + above - here
 
 
 def model_for(models: dict[int, InterModel], key: int, n: int) -> InterModel:
@@ -152,19 +224,25 @@ class ArithDecoder:
         total = model.total
         c = ((self.code - low + 1) * total - 1) // rng
         neg = model.neg
-        s = int(neg.searchsorted(-c)) - 1
-        if s < 0:
-            s = 0
-        elif s >= model.n:
-            s = model.n - 1
-        neg_above, neg_below = neg[s : s + 2].tolist()
-        high = low - 1 + rng * -neg_above // total
-        low = low + rng * -neg_below // total
-        if total == MAX_FREQUENCY:
-            model.halve()
-            neg = model.neg
-        neg[: s + 1] -= 1
-        model.total += 1
+        if neg is None:
+            s, above, below = model.find(c)
+            high = low - 1 + rng * above // total
+            low = low + rng * below // total
+            model.update(s)
+        else:
+            s = int(neg.searchsorted(-c)) - 1
+            if s < 0:
+                s = 0
+            elif s >= model.n:
+                s = model.n - 1
+            neg_above, neg_below = neg[s : s + 2].tolist()
+            high = low - 1 + rng * -neg_above // total
+            low = low + rng * -neg_below // total
+            if total == MAX_FREQUENCY:
+                model.halve()
+                neg = model.neg
+            neg[: s + 1] -= 1
+            model.total += 1
         if high >= Q2 and low < Q2 and not (low >= Q1 and high < Q3):
             self.low, self.high = low, high  # no renormalisation needed
         else:

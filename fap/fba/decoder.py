@@ -145,16 +145,10 @@ class _State:
         return new
 
 
-def _copy_model(model: InterModel) -> InterModel:
-    m = InterModel.__new__(InterModel)
-    m.n, m.neg, m.total = model.n, model.neg.copy(), model.total
-    return m
-
-
 def _copy_part(part: _Part) -> _Part:
     """A copy to decode into when the plane may still be incomplete (push decoding near the buffer's end)."""
-    models = {key: _copy_model(model) for key, model in part.models.items()}
-    plan = [(i, _copy_model(model), pmin, step) for i, model, pmin, step in part.plan]
+    models = {key: model.copy() for key, model in part.models.items()}
+    plan = [(i, model.copy(), pmin, step) for i, model, pmin, step in part.plan]
     ranges = [list(r) for r in part.ranges] if part.ranges is not None else None
     return _Part(
         part.quant,
