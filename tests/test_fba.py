@@ -12,6 +12,7 @@ import fap
 from conformance.records import plane_record
 from fap import Expression, FapSequence, Frame, Viseme
 from fap.bits import BitReader, BitWriter
+from fap.fba.arith import ArithDecoder, ArithEncoder, model_for
 from fap.fba.decoder import FbaDecodeError, FbaDecoder, decode_bytes
 from fap.fba.encoder import FbaEncoder, encode_sequence, quantise
 
@@ -301,3 +302,47 @@ def test_fba_through_the_file_api(tmp_path):
     back = fap.read(path)
     assert back.info.format == "fba" and len(back) == 20 and back.fps == 30
     assert "2 I-planes, 18 P-planes" in back.info.features
+
+
+@settings(max_examples=150, deadline=3000, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(
+        st.tuples(st.booleans(), st.integers(1, 5000), st.floats(0, 1), st.booleans()),
+        min_size=1,
+        max_size=300,
+    )
+)
+def test_arithmetic_coder_round_trip(ops):
+    """Any mix of intra and adaptive symbols, alphabets of 1..5000, long zero runs included (symbols at
+    the bottom of the interval stuff a 1 after 22 zero bits): the decoder reads back every symbol."""
+    writer = BitWriter()
+    enc = ArithEncoder(writer)
+    models_e: dict = {}
+    symbols = []
+    for intra, n, where, bottom in ops:
+        s = n - 1 if bottom else min(n - 1, int(where * n))
+        symbols.append(s)
+        if intra:
+            enc.intra(s, n)
+        else:
+            enc.inter(s, model_for(models_e, n, n))
+    enc.finish()
+    writer.write(0, 32)
+    data = writer.getvalue()
+    dec = ArithDecoder(BitReader(data))
+    models_d: dict = {}
+    got = [dec.intra(n) if intra else dec.inter(model_for(models_d, n, n)) for intra, n, _, _ in ops]
+    assert got == symbols
+
+
+def test_stuffing_fires_and_is_undone():
+    writer = BitWriter()
+    enc = ArithEncoder(writer)
+    for _ in range(40):
+        enc.intra(4999, 5000)  # the bottom of the interval: a long run of zero bits
+    enc.finish()
+    writer.write(0, 32)
+    data = writer.getvalue()
+    assert b"\x00\x00" in data[:-4]  # zero runs the 22-zero rule must break
+    dec = ArithDecoder(BitReader(data))
+    assert [dec.intra(5000) for _ in range(40)] == [4999] * 40

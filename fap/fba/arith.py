@@ -50,8 +50,9 @@ class InterModel:
         m.neg = None if self.neg is None else self.neg.copy()
         return m
 
-    def find(self, c: int) -> tuple[int, int, int]:
-        """Sparse search: the largest s with cumul[s] > c, and (cumul[s], cumul[s + 1]).
+    def find(self, c: int) -> tuple[int, int, int, int]:
+        """Sparse search: the largest s with cumul[s] > c, (cumul[s], cumul[s + 1]), and the index of s
+        among the counted symbols (-1 when it has none yet).
 
         Between counted symbols every count is 1, so there cumul[j] = n - j + (extras of symbols >= j);
         walk the counted symbols from the top down."""
@@ -63,18 +64,18 @@ class InterModel:
             j = n + acc - c - 1  # the largest j in this segment with cumul[j] > c
             if j > t:
                 s = j if j < upper else upper - 1
-                return s, n - s + acc, n - s - 1 + acc
+                return s, n - s + acc, n - s - 1 + acc, -1
             x = extra[i]
             acc += x
             if n - t + acc > c:
-                return t, n - t + acc, n - t - 1 + acc - x
+                return t, n - t + acc, n - t - 1 + acc - x, i
             upper = t
         s = n + acc - c - 1
         if s >= upper:
             s = upper - 1
         elif s < 0:  # only corrupt data gets here
             s = 0
-        return s, n - s + acc, n - s - 1 + acc
+        return s, n - s + acc, n - s - 1 + acc, -1
 
     def update(self, s: int) -> None:
         """Count symbol s (halving first when the total has reached the maximum)."""
@@ -135,14 +136,20 @@ class ArithDecoder:
     """Decodes one segment. Bits are read straight from the reader's bytes (this is the hot loop of
     decoding); the reader's position is updated at ``finish`` (and on a fault)."""
 
-    __slots__ = ("reader", "data", "nbytes", "pos", "low", "high", "code", "zeros")
+    __slots__ = ("reader", "data", "nbytes", "start", "safe", "pos", "low", "high", "code", "zeros")
 
     def __init__(self, reader: BitReader) -> None:
         self.reader = reader
-        self.data = reader.data
-        self.nbytes = len(reader.data)
-        self.pos = reader.pos
-        self.zeros = 0
+        data = self.data = reader.data
+        nbytes = self.nbytes = len(reader.data)
+        self.start = self.pos = reader.pos
+        # Bits before ``safe`` need no stuffing check: a run of 22 zero bits holds a whole zero byte
+        # (7 + 8 + 7), so none can end before the first zero byte.
+        first = self.pos >> 3
+        window = min(nbytes, first + 4096)
+        zero = data.find(0, first, window)
+        self.safe = 8 * (zero if zero >= 0 else window - 1)
+        self.zeros: int | None = 0
         self.low = 0
         self.high = TOP
         self.code = 0
@@ -173,8 +180,39 @@ class ArithDecoder:
         reader.max_pos = max(reader.max_pos, pos)
         raise StuffingError(f"expected a stuffed 1 after {ZERO_RUN} zero bits, got 0")
 
+    def _zeros_before(self, pos: int) -> int:
+        """The zero run that ends at ``pos`` within this segment (no stuffed bit lies before ``safe``)."""
+        data, n = self.data, 0
+        while pos > self.start and not (data[(pos - 1) >> 3] >> (7 - ((pos - 1) & 7))) & 1:
+            pos -= 1
+            n += 1
+        return n
+
     def _renormalise(self, low: int, high: int) -> None:
-        code, pos, zeros, data, nbytes = self.code, self.pos, self.zeros, self.data, self.nbytes
+        code, pos, data = self.code, self.pos, self.data
+        if pos + 32 <= self.safe:
+            # The usual case: at most 31 shifts, all within bits that hold no stuffing.
+            while True:
+                if high < Q2:
+                    pass
+                elif low >= Q2:
+                    low -= Q2
+                    high -= Q2
+                    code -= Q2
+                elif low >= Q1 and high < Q3:
+                    low -= Q1
+                    high -= Q1
+                    code -= Q1
+                else:
+                    break
+                low <<= 1
+                high = (high << 1) | 1
+                code = (code << 1) | ((data[pos >> 3] >> (7 - (pos & 7))) & 1)
+                pos += 1
+            self.low, self.high, self.code, self.pos, self.zeros = low, high, code, pos, None
+            return
+        zeros = self._zeros_before(pos) if self.zeros is None else self.zeros
+        nbytes = self.nbytes
         while True:
             if high < Q2:
                 pass
@@ -225,10 +263,14 @@ class ArithDecoder:
         c = ((self.code - low + 1) * total - 1) // rng
         neg = model.neg
         if neg is None:
-            s, above, below = model.find(c)
+            s, above, below, i = model.find(c)
             high = low - 1 + rng * above // total
             low = low + rng * below // total
-            model.update(s)
+            if i >= 0 and total != MAX_FREQUENCY:
+                model.extra[i] += 1  # the usual update: a symbol seen before
+                model.total = total + 1
+            else:
+                model.update(s)
         else:
             s = int(neg.searchsorted(-c)) - 1
             if s < 0:
