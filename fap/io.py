@@ -109,14 +109,24 @@ def write(
     return fmt
 
 
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write to a temporary file beside ``path`` and rename it over, so a reader never sees half a file."""
+def temporary_beside(path: Path):
+    """A new temporary file in ``path``'s folder (to rename over ``path`` once complete), with the
+    permissions a plain new file would get: ``(file object, temporary path)``."""
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
         raise FapError(f"{path}: the folder {directory} does not exist")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=directory)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private (0600)
+    return os.fdopen(fd, "wb"), tmp
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write to a temporary file beside ``path`` and rename it over, so a reader never sees half a file."""
+    out, tmp = temporary_beside(path)
     try:
-        with os.fdopen(fd, "wb") as out:
+        with out:
             out.write(data)
         os.replace(tmp, path)
     except BaseException:

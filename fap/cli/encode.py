@@ -1,0 +1,199 @@
+"""fap-encode: track a performer's markers and encode the FAPs (an FBA bitstream by default)."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+from ..errors import FapError
+from ..fba.encoder import FbaEncoder, rate_code
+from ..formats import FORMATS
+from ..formats.fdp_files import write_visage_fdp
+from ..frame import FapSequence
+from ..io import sidecar_path, temporary_beside, write
+from .common import EXIT_INTERRUPTED, EXIT_OK, entry, parser
+
+
+def main(argv: list[str]) -> int:
+    from tracker.layout import load_layout
+    from tracker.session import SMOOTHING, Session
+    from tracker.sources import open_source
+    from tracker.synthetic import PERFORMANCES
+    from tracker.tracker import METHODS
+
+    p = parser(
+        "fap-encode",
+        "Track the 14 face markers in a video and encode the performer's FAPs. SOURCE: a video file, an image"
+        " folder or glob, webcam[:N], or synthetic[:NAME] (the built-in actor; NAME one of "
+        + ", ".join(PERFORMANCES)
+        + "). Start every session with the protocol: 1 s still and neutral, then 2 s of a slow nod and turn.",
+    )
+    p.add_argument("source", help="what to track")
+    p.add_argument("-o", "--output", help="output file (default: standard output)")
+    p.add_argument(
+        "-f", "--format", choices=sorted(FORMATS), default=None, help="output format (default: fba)"
+    )
+    p.add_argument("--method", choices=METHODS, default="3d", help="head-motion correction (default: 3d)")
+    p.add_argument("--smooth", choices=SMOOTHING, help="filter (default: gaussian for files, one-euro live)")
+    p.add_argument("--sigma", type=float, default=1.0, help="Gaussian sigma in frames (delay 3 sigma)")
+    p.add_argument("--layout", help="marker layout file (JSON; default: the built-in 14-marker layout)")
+    p.add_argument("--calibrate", action="store_true", help="take the colour range from the neutral markers")
+    p.add_argument("--focal", type=float, help="camera focal length in pixels (default: 1.1 x width)")
+    p.add_argument("--fps", type=float, help="frame rate of an image folder or to override the video's")
+    p.add_argument("--max-frames", type=int, help="stop after this many source frames")
+    p.add_argument(
+        "--debug-video", metavar="FILE", help="write the input with markers, regions and pose drawn"
+    )
+    p.add_argument("--fap-quant", type=int, default=1, help="bitstream quantiser 0..31 (default 1)")
+    p.add_argument("--intra-interval", type=float, default=1.0, help="seconds between I-planes (default 1)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
+    args = p.parse_args(argv)
+
+    fmt = args.format or ("fba" if args.output is None else _format_for(args.output))
+    to_stdout = args.output in (None, "-")
+    if to_stdout and fmt == "fba" and sys.stdout.isatty():
+        raise FapError("refusing to write a binary stream to a terminal: use -o FILE or a pipe")
+    source = open_source(args.source, fps=args.fps)
+    session = Session(
+        source,
+        method=args.method,
+        layout=load_layout(args.layout),
+        smoothing=args.smooth,
+        sigma=args.sigma,
+        calibrate=args.calibrate,
+        focal=args.focal,
+        debug_video=args.debug_video,
+        max_frames=args.max_frames,
+    )
+    progress = _Progress(source, quiet=args.quiet)
+    interrupted = False
+    start = time.perf_counter()
+    sink = _FbaSink(args, source.fps, to_stdout, live=source.live) if fmt == "fba" else None
+    frames = []
+    try:
+        for frame in session:
+            if sink is not None:
+                sink.write(frame)
+            else:
+                frames.append(frame)
+            progress.show(session.stats.frames)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        source.close()
+    if session.stats.tracked == 0 and not interrupted:
+        if sink is not None:
+            sink.abandon()
+        raise FapError(
+            f"{source.name}: the session ended during initialisation ({session.stats.frames} frames)"
+        )
+    conformation = session.tracker.conformation if session.tracker.ready else None
+    if sink is not None:
+        size = sink.close()
+    else:
+        seq = FapSequence(
+            frames, fps=source.fps, name=Path(args.output or "session").stem, conformation=conformation
+        )
+        write(seq, args.output or "-", format=fmt)
+        size = None
+    if not to_stdout and conformation is not None and fmt == "fba":
+        sidecar = sidecar_path(args.output)
+        sidecar.write_text(write_visage_fdp(conformation, name=sidecar.stem))
+    progress.done(session, args, time.perf_counter() - start, size, interrupted)
+    return EXIT_INTERRUPTED if interrupted else EXIT_OK
+
+
+def _format_for(path: str) -> str:
+    suffix = Path(path).suffix.lower()
+    for name, f in FORMATS.items():
+        if suffix in f.extensions and name != "fap-text":
+            return name
+    return "fba"  # a .fap name gets the bitstream (readers sniff it from its content)
+
+
+class _FbaSink:
+    """The bitstream, frame by frame: to stdout (flushed every frame for a live source) or to a
+    temporary file renamed into place when the stream has ended (so a file is never half written)."""
+
+    def __init__(self, args, fps: float, to_stdout: bool, live: bool) -> None:
+        try:
+            rate_code(fps)
+            rate = fps
+        except FapError:
+            rate = round(fps * 16) / 16  # the bitstream carries the rate in 1/16 fps
+        interval = max(1, round(args.intra_interval * fps)) if args.intra_interval > 0 else None
+        self.encoder = FbaEncoder(fap_quant=args.fap_quant, frame_rate=rate, intra_interval=interval)
+        self.live = live
+        self.bytes = 0
+        if to_stdout:
+            self.out, self.tmp, self.path = sys.stdout.buffer, None, None
+        else:
+            self.path = Path(args.output)
+            self.out, self.tmp = temporary_beside(self.path)
+        self._put(self.encoder.w.take())
+
+    def _put(self, data: bytes) -> None:
+        if data:
+            self.out.write(data)
+            self.bytes += len(data)
+
+    def write(self, frame) -> None:
+        self._put(self.encoder.encode(frame))
+        if self.live:
+            self._put(self.encoder.flush())  # decodable at the far end now, not at the next frame
+            self.out.flush()
+
+    def close(self) -> int:
+        self._put(self.encoder.close())
+        self.out.flush()
+        if self.tmp is not None:
+            self.out.close()
+            os.replace(self.tmp, self.path)
+        return self.bytes
+
+    def abandon(self) -> None:
+        if self.tmp is not None:
+            self.out.close()
+            Path(self.tmp).unlink(missing_ok=True)
+
+
+class _Progress:
+    def __init__(self, source, quiet: bool) -> None:
+        self.source, self.quiet = source, quiet
+        self.tty = sys.stderr.isatty()
+        self.last = 0.0
+
+    def show(self, frames: int) -> None:
+        if self.quiet or not self.tty or self.source.live:
+            return
+        now = time.monotonic()
+        if now - self.last > 0.25:
+            self.last = now
+            total = f"/{self.source.count}" if self.source.count else ""
+            print(f"\rfap-encode: frame {frames}{total}", end="", file=sys.stderr, flush=True)
+
+    def done(self, session, args, seconds: float, size: int | None, interrupted: bool) -> None:
+        if self.quiet:
+            return
+        s = session.stats
+        rate = s.frames / s.seconds_tracking if s.seconds_tracking else 0.0
+        where = args.output or "standard output"
+        line = (
+            f"fap-encode: {'interrupted: ' if interrupted else ''}{s.tracked} FAP frames from {s.frames}"
+            f" frames of {self.source.name} ({s.initialising} for initialisation;"
+            f" tracker {rate:,.0f} frames/s)"
+            f" -> {where}" + (f" ({size:,} bytes)" if size is not None else "")
+        )
+        if s.lost_frames:
+            line += f"; markers lost in {s.lost_frames} frames (values held)"
+        if s.relocations:
+            line += f"; face located again {s.relocations} times"
+        print(("\r" if self.tty else "") + line, file=sys.stderr)
+
+
+script = entry("fap-encode", main)
+
+if __name__ == "__main__":
+    script()

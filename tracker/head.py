@@ -1,0 +1,122 @@
+"""The face as the tracker sees it: the markers' places on a generic head, which FAP each marker
+measures, and the FAPU measured from the markers alone.
+
+This is the one place that says how marker displacements become FAPs; the synthetic actor uses the same
+table the other way round, so its ground truth means what the tracker measures.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fap.fapu import FAPU
+from fap.table import fap
+
+from .layout import EXPRESSION, NAMES
+
+#: A generic adult head, in cm (x left, y up, z forward; the cheekbone line at y = 0). The references
+#: (cheekbones, upper forehead) lie on one plane; the lips sit 1-1.7 cm in front of it.
+TEMPLATE: dict[str, tuple[float, float, float]] = {
+    "RL": (4.0, 0.0, 8.0),
+    "RR": (-4.0, 0.0, 8.0),
+    "FL": (2.6, 7.0, 8.3),
+    "FR": (-2.6, 7.0, 8.3),
+    "MT": (0.0, -3.0, 9.7),
+    "MB": (0.0, -5.0, 9.5),
+    "ML": (2.5, -4.0, 8.9),
+    "MR": (-2.5, -4.0, 8.9),
+    "BL1": (1.3, 4.3, 9.1),
+    "BL2": (2.9, 4.7, 8.8),
+    "BL3": (4.4, 4.3, 8.1),
+    "BR1": (-1.3, 4.3, 9.1),
+    "BR2": (-2.9, 4.7, 8.8),
+    "BR3": (-4.4, 4.3, 8.1),
+}
+TEMPLATE_POINTS = np.array([TEMPLATE[n] for n in NAMES])
+
+#: Centre of head rotation (feature point 7.1, top of the spine), in the same frame.
+PIVOT = np.array([0.0, -7.0, 1.0])
+
+#: Expression FAPs: (FAP, marker, axis 0 = x / 1 = y, sign). A FAP's value is sign x the marker's
+#: displacement along the axis, in the FAP's unit. open_jaw and raise_b_midlip_o share MB: a lower lip
+#: that moves down opens the jaw, one that moves up raises the lip (they are never both non-zero).
+MARKER_FAPS: tuple[tuple[int, str, int, int], ...] = (
+    (3, "MB", 1, -1),
+    (51, "MT", 1, -1),
+    (52, "MB", 1, +1),
+    (53, "ML", 0, +1),
+    (54, "MR", 0, -1),
+    (59, "ML", 1, +1),
+    (60, "MR", 1, +1),
+    (31, "BL1", 1, +1),
+    (32, "BR1", 1, +1),
+    (33, "BL2", 1, +1),
+    (34, "BR2", 1, +1),
+    (35, "BL3", 1, +1),
+    (36, "BR3", 1, +1),
+    (37, "BL1", 0, -1),
+    (38, "BR1", 0, +1),
+)
+POSE_FAPS = (48, 49, 50)
+#: Every FAP the tracker sends, in number order.
+TRACKED_FAPS = tuple(sorted({f for f, *_ in MARKER_FAPS} | set(POSE_FAPS)))
+_JAW, _LIP = 3, 52
+
+#: FAPU from the marker layout. MW0 is measured exactly (the lip corners carry markers); no marker
+#: sits on the eyes or the nose, so the others are proportions of the layout, those of the generic head
+#: above, where d is the height from the mouth-corner line to the cheekbone line: MNS0 = 0.625 d
+#: (subnasale 1.5 cm below the cheekbones, lips at 4 cm), ENS0 = 1.0 d, ES0 = 0.775 x the cheekbone
+#: distance (pupils 6.2 cm apart), IRISD0 = 0.177 x ES0 (an 1.1 cm iris).
+FAPU_RATIOS = {"MNS0": 0.625, "ENS0": 1.0, "ES0": 0.775, "IRISD0": 0.177}
+
+
+def fapu_from_markers(points: np.ndarray) -> FAPU:
+    """FAPU from neutral marker positions (rows in layout order; x left, y up; any length unit)."""
+    p = {n: points[i] for i, n in enumerate(NAMES)}
+    d = abs((p["RL"][1] + p["RR"][1]) / 2 - (p["ML"][1] + p["MR"][1]) / 2)
+    es = FAPU_RATIOS["ES0"] * abs(p["RL"][0] - p["RR"][0])
+    return FAPU(
+        IRISD0=FAPU_RATIOS["IRISD0"] * es,
+        ES0=es,
+        ENS0=FAPU_RATIOS["ENS0"] * d,
+        MNS0=FAPU_RATIOS["MNS0"] * d,
+        MW0=abs(p["ML"][0] - p["MR"][0]),
+    )
+
+
+_ROWS = np.array([NAMES.index(m) for _, m, _, _ in MARKER_FAPS])
+_AXES = np.array([a for _, _, a, _ in MARKER_FAPS])
+_SIGNS = np.array([s for *_, s in MARKER_FAPS], dtype=float)
+_FAP_INDEX = {f: k for k, (f, *_) in enumerate(MARKER_FAPS)}
+
+
+def _units(fapu: FAPU) -> np.ndarray:
+    return np.array([fapu.unit(fap(f).fapu) for f, *_ in MARKER_FAPS])
+
+
+def faps_from_displacements(disp: np.ndarray, fapu: FAPU) -> dict[int, float]:
+    """Expression FAPs from marker displacements (rows in layout order, columns x left / y up)."""
+    values = _SIGNS * disp[_ROWS, _AXES] / _units(fapu)
+    out = {f: float(v) for (f, *_), v in zip(MARKER_FAPS, values, strict=True)}
+    jaw = out[_JAW]  # the lower lip's one displacement, split into jaw and lip
+    out[_JAW], out[_LIP] = max(jaw, 0.0), max(-jaw, 0.0)
+    return out
+
+
+def displacements_from_faps(faps: dict[int, float], fapu: FAPU) -> np.ndarray:
+    """The inverse: marker displacements (rows in layout order, x / y) that these FAPs mean."""
+    disp = np.zeros((len(NAMES), 2))
+    units = _units(fapu)
+    for f, v in faps.items():
+        if f == _LIP:
+            continue
+        k = _FAP_INDEX.get(f)
+        if k is not None:
+            disp[_ROWS[k], _AXES[k]] += _SIGNS[k] * v * units[k]
+    if faps.get(_LIP):
+        k = _FAP_INDEX[_JAW]
+        disp[_ROWS[k], 1] += faps[_LIP] * units[_FAP_INDEX[_LIP]]
+    return disp
+
+
+EXPRESSION_ROWS = np.array([NAMES.index(n) for n in EXPRESSION])

@@ -1,0 +1,213 @@
+"""Finding marker blobs inside a search region: HSV thresholds, region growing, centroids, acceptance.
+
+Region growing is OpenCV's connected components over the thresholded region (one pass, 8-connected).
+Adaptive sampling chooses which clusters to take: the region is sampled on a coarse grid, then on finer
+grids that visit only the pixels the coarser ones skipped, until the required number of acceptable
+clusters is found; a cluster is taken when a sample falls on it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+STRIDES = (8, 4, 2, 1)
+
+
+@dataclass(frozen=True)
+class Box:
+    x0: int
+    y0: int
+    x1: int
+    y1: int
+
+    @property
+    def empty(self) -> bool:
+        return self.x1 <= self.x0 or self.y1 <= self.y0
+
+    def clip(self, width: int, height: int) -> Box:
+        return Box(max(0, self.x0), max(0, self.y0), min(width, self.x1), min(height, self.y1))
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """What a marker blob looks like: area range (pixels), most elongation, least fill of its box."""
+
+    min_area: float = 4
+    max_area: float = 2000
+    max_aspect: float = 3.0
+    min_fill: float = 0.35
+
+    def ok(self, blobs: np.ndarray) -> np.ndarray:
+        """Flags for blob rows (x, y, area, width, height)."""
+        area, w, h = blobs[:, 2], blobs[:, 3], blobs[:, 4]
+        aspect = np.maximum(w, h) / np.maximum(1, np.minimum(w, h))
+        return (
+            (area >= self.min_area)
+            & (area <= self.max_area)
+            & (aspect <= self.max_aspect)
+            & (area >= self.min_fill * w * h)
+        )
+
+
+def threshold(bgr: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    return cv2.inRange(cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV), low, high)
+
+
+def find_blobs(
+    frame: np.ndarray,
+    box: Box,
+    low: np.ndarray,
+    high: np.ndarray,
+    accept: Acceptance,
+    wanted: int | None = None,
+    single_area: float | None = None,
+    predictions: np.ndarray | None = None,
+) -> np.ndarray:
+    """Acceptable blobs in ``box``, as rows (x, y, area, width, height) in frame coordinates, in the
+    order sampling found them; sampling stops once ``wanted`` are found (None: all).
+
+    Two markers that touch in the image make one cluster. Given the area of one marker and where the
+    markers are expected, a cluster over 1.6 marker areas with several expected markers on it is split
+    between them (each pixel to the nearest, two rounds of k-means)."""
+    if box.empty:
+        return _NONE
+    mask = threshold(frame[box.y0 : box.y1, box.x0 : box.x1], low, high)
+    n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    if n <= 1:
+        return _NONE
+    blobs = np.column_stack([centroids + (box.x0, box.y0), stats[:, 4], stats[:, 2], stats[:, 3]])
+    good = accept.ok(blobs)
+    seen = np.zeros(n, bool)
+    seen[0] = True
+    order: list[int] = []
+    extra: list[np.ndarray] = []
+    count = 0
+    for level, stride in enumerate(STRIDES):
+        grid = labels[::stride, ::stride]
+        if level:  # skip the samples the coarser grid already visited
+            grid = grid.copy()
+            grid[::2, ::2] = 0
+        hits = np.unique(grid)
+        for label in hits[~seen[hits]]:
+            seen[label] = True
+            if single_area is not None and predictions is not None and stats[label, 4] > 1.6 * single_area:
+                parts = split_cluster(labels, int(label), stats[label], predictions - (box.x0, box.y0))
+                if len(parts):
+                    extra.append(parts + (box.x0, box.y0, 0, 0, 0))
+                    count += len(parts)
+                    continue
+            if good[label]:
+                order.append(int(label))
+                count += 1
+        if wanted is not None and count >= wanted:
+            break
+    found = blobs[order]
+    return np.concatenate([found, *extra]) if extra else found
+
+
+_NONE = np.zeros((0, 5))
+
+
+def split_cluster(labels: np.ndarray, label: int, stat: np.ndarray, predictions: np.ndarray) -> np.ndarray:
+    """The pixels of one cluster shared among the predicted markers that fall on its box."""
+    x, y, w, h, _ = (int(v) for v in stat)
+    inside = predictions[
+        (predictions[:, 0] >= x)
+        & (predictions[:, 0] < x + w)
+        & (predictions[:, 1] >= y)
+        & (predictions[:, 1] < y + h)
+    ]
+    if len(inside) < 2:
+        return _NONE
+    ys, xs = np.nonzero(labels[y : y + h, x : x + w] == label)
+    pix = np.column_stack([xs + x, ys + y]).astype(float)
+    centres = inside.astype(float)
+    for _ in range(2):
+        nearest = np.argmin(((pix[:, None, :] - centres[None]) ** 2).sum(2), axis=1)
+        centres = np.array(
+            [pix[nearest == k].mean(0) if (nearest == k).any() else centres[k] for k in range(len(centres))]
+        )
+    out = []
+    for k, (cx, cy) in enumerate(centres):
+        part = pix[nearest == k]
+        if len(part):
+            bw, bh = np.ptp(part, axis=0) + 1
+            out.append((cx, cy, len(part), bw, bh))
+    return np.array(out).reshape(-1, 5)
+
+
+class RegionScan:
+    """Every search region of a frame in one pass: each region thresholded into one shared mask (only
+    region pixels are converted), one connected-components pass over their union, then adaptive
+    sampling: frame-aligned grids, coarse to fine, each visiting only the pixels the coarser ones
+    skipped, until every cluster big enough to be a marker has been hit. A cluster's *level* is the grid
+    that first hit it; :meth:`pick` gives a region's blobs, stopping at the level where enough are found.
+    """
+
+    def __init__(
+        self,
+        frame: np.ndarray,
+        boxes: list[Box],
+        low: np.ndarray,
+        high: np.ndarray,
+        mask: np.ndarray,
+        accept: Acceptance,
+    ) -> None:
+        self.n = 0
+        self.blobs, self.level = _NONE, np.zeros(0, int)
+        live = [b for b in boxes if not b.empty]
+        if not live:
+            return
+        x0, y0 = min(b.x0 for b in live), min(b.y0 for b in live)
+        x1, y1 = max(b.x1 for b in live), max(b.y1 for b in live)
+        area = mask[y0:y1, x0:x1]
+        area[:] = 0
+        for b in live:
+            mask[b.y0 : b.y1, b.x0 : b.x1] = threshold(frame[b.y0 : b.y1, b.x0 : b.x1], low, high)
+        n, labels, stats, centroids = cv2.connectedComponentsWithStats(area, connectivity=8)
+        self.origin = np.array([x0, y0])
+        self.labels, self.stats, self.n = labels, stats, n
+        self.blobs = np.column_stack([centroids + self.origin, stats[:, 4], stats[:, 2], stats[:, 3]])
+        self.good = accept.ok(self.blobs)
+        never = len(STRIDES)
+        level = np.full(n, never)
+        wanted = stats[:, 4] >= accept.min_area  # clusters too small to be markers need not be found
+        wanted[0] = False
+        ox, oy = (-x0) % STRIDES[0], (-y0) % STRIDES[0]
+        for k, stride in enumerate(STRIDES):
+            if not (wanted & (level == never)).any():
+                break
+            grid = labels[oy % stride :: stride, ox % stride :: stride]
+            views = [grid] if k == 0 else [grid[1::2, ::2], grid[::2, 1::2], grid[1::2, 1::2]]
+            hit = np.zeros(n, bool)
+            for v in views:
+                hit |= np.bincount(v.ravel(), minlength=n) > 0
+            level[hit & (level == never)] = k
+        level[0] = never  # the background is never a blob
+        self.level = level
+
+    def assign_groups(self, boxes: list[Box]) -> np.ndarray:
+        """Per cluster, the index of the region its centroid lies in (-1: none, or the background)."""
+        group = np.full(self.n, -1)
+        if self.n <= 1:
+            return group
+        x, y = self.blobs[:, 0], self.blobs[:, 1]
+        for k, b in enumerate(boxes):
+            group[(x >= b.x0) & (x < b.x1) & (y >= b.y0) & (y < b.y1)] = k
+        group[0] = -1
+        return group
+
+
+def early_stop(group: np.ndarray, level: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """Adaptive sampling's stop, for all regions at once: keep a region's clusters up to the sampling
+    level at which it has ``wanted`` of them (all its clusters where it never has that many)."""
+    levels = len(STRIDES) + 1
+    ok = group >= 0
+    counts = np.zeros((len(wanted), levels), int)
+    np.add.at(counts, (group[ok], level[ok]), 1)
+    enough = np.cumsum(counts, axis=1) >= np.asarray(wanted)[:, None]
+    last = np.where(enough.any(1), enough.argmax(1), levels - 1)
+    return ok & (level <= last[np.maximum(group, 0)])

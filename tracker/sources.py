@@ -1,0 +1,114 @@
+"""Where frames come from: a webcam, a video file, an image folder or glob, or the synthetic actor.
+
+``open_source(spec)`` gives an iterable of ``(index, frame)`` (BGR images) with ``fps``, ``name``,
+``live`` (a camera: no end, frames as they come) and ``count`` (frames, when known).
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from fap.errors import FapError
+
+from .synthetic import SyntheticActor, actor
+
+IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"}
+
+
+class Source:
+    fps: float = 30.0
+    name: str = ""
+    live: bool = False
+    count: int | None = None
+
+    def __iter__(self) -> Iterator[tuple[int, np.ndarray]]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+
+class SyntheticSource(Source):
+    def __init__(self, spec: str) -> None:
+        self.actor: SyntheticActor = actor(spec)
+        self.fps = self.actor.fps
+        self.name = f"synthetic:{self.actor.performance.name}"
+        self.count = self.actor.frames
+
+    def __iter__(self):
+        for i in range(self.actor.frames):
+            yield i, self.actor.render(i)[0]
+
+
+class CaptureSource(Source):
+    """A camera or a video file through OpenCV."""
+
+    def __init__(self, target: int | str, name: str, live: bool, fps: float | None) -> None:
+        self.cap = cv2.VideoCapture(target)
+        self.name, self.live = name, live
+        if not self.cap.isOpened():
+            if live:
+                raise FapError(
+                    f"no camera at {name} (OpenCV could not open it); to try the toolkit without one, use the"
+                    " built-in actor: fap-encode synthetic"
+                )
+            raise FapError(f"{name}: OpenCV cannot read this video")
+        reported = self.cap.get(cv2.CAP_PROP_FPS)
+        self.fps = fps or (reported if 1 <= reported <= 240 else 30.0)
+        frames = int(self.cap.get(cv2.CAP_PROP_FRAME_COUNT))
+        self.count = frames if frames > 0 and not live else None
+
+    def __iter__(self):
+        i = 0
+        while True:
+            ok, frame = self.cap.read()
+            if not ok:
+                return
+            yield i, frame
+            i += 1
+
+    def close(self) -> None:
+        self.cap.release()
+
+
+class ImageSource(Source):
+    def __init__(self, paths: list[str], name: str, fps: float | None) -> None:
+        if not paths:
+            raise FapError(f"{name}: no images there ({', '.join(sorted(IMAGE_SUFFIXES))})")
+        self.paths, self.name, self.fps, self.count = paths, name, fps or 30.0, len(paths)
+
+    def __iter__(self):
+        for i, path in enumerate(self.paths):
+            frame = cv2.imread(path, cv2.IMREAD_COLOR)
+            if frame is None:
+                raise FapError(f"{path}: not an image OpenCV can read")
+            yield i, frame
+
+
+def open_source(spec: str, *, fps: float | None = None) -> Source:
+    if spec == "synthetic" or spec.startswith("synthetic:"):
+        return SyntheticSource(spec)
+    if spec == "webcam" or spec.startswith("webcam:"):
+        _, _, n = spec.partition(":")
+        if n and not n.isdigit():
+            raise FapError(f"a camera is webcam or webcam:N (N a number), got {spec!r}")
+        return CaptureSource(int(n or 0), spec, True, fps)
+    path = Path(spec)
+    if path.is_dir():
+        files = sorted(str(p) for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        return ImageSource(files, spec, fps)
+    if any(ch in spec for ch in "*?["):
+        files = sorted(p for p in glob.glob(spec) if os.path.splitext(p)[1].lower() in IMAGE_SUFFIXES)
+        return ImageSource(files, spec, fps)
+    if not path.exists():
+        raise FapError(
+            f"{spec}: no such file (a source is a video file, an image folder or glob, webcam[:N] or"
+            " synthetic[:NAME])"
+        )
+    return CaptureSource(str(path), spec, False, fps)

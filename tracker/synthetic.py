@@ -1,0 +1,476 @@
+"""The synthetic actor: a face wearing the 14 markers, rendered under a scripted head pose and scripted
+FAPs, with perspective and real depth, and the ground truth of every frame.
+
+Every performance opens with the initialisation protocol (1 s still and neutral, then, still neutral, a
+slow nod of about 8 degrees and a turn of about 12 degrees over 2 s); its own part follows. The actor's
+head is the generic template with its own small differences (seeded), so a tracker that relied on the
+template's depths alone would be measurably wrong.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from fap import AU, FapSequence, Frame
+
+from .geometry import HEAD_TO_CAMERA, camera_matrix, project, rotation
+from .head import PIVOT, POSE_FAPS, TEMPLATE_POINTS, TRACKED_FAPS, displacements_from_faps, fapu_from_markers
+from .layout import NAMES
+
+STILL_S, MOTION_S = 1.0, 2.0
+PROTOCOL_S = STILL_S + MOTION_S
+MARKER_RADIUS_CM = 0.3
+#: Camera-frame translation of the head frame's origin at rest: the face about 51 cm from the camera.
+REST = np.array([0.0, 1.0, 60.0])
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Head pose relative to the neutral one: degrees and centimetres."""
+
+    pitch: float = 0.0
+    yaw: float = 0.0
+    roll: float = 0.0
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+
+    def faps(self) -> dict[int, float]:
+        """FAPs 48-50 (head pitch, yaw, roll) in AU."""
+        return {
+            48: math.radians(self.pitch) / AU,
+            49: math.radians(self.yaw) / AU,
+            50: math.radians(self.roll) / AU,
+        }
+
+
+@dataclass(frozen=True)
+class Occlusion:
+    start: float  # seconds from the start of the performance's own part
+    end: float
+    markers: tuple[str, ...] | None = None  # None: every marker (something passes in front of the face)
+
+
+@dataclass
+class Performance:
+    name: str
+    description: str
+    duration: float  # seconds after the protocol
+    faps: Callable[[float], dict[int, float]]
+    pose: Callable[[float], Pose]
+    noise: float = 0.0  # sigma of Gaussian pixel noise
+    blur: float = 0.0  # sigma of a Gaussian blur, pixels
+    lighting: Callable[[float], float] = lambda t: 1.0
+    occlusions: tuple[Occlusion, ...] = ()
+
+    @property
+    def total(self) -> float:
+        return PROTOCOL_S + self.duration
+
+
+# ------------------------------------------------------------------------------ script pieces
+
+
+def _ramp(t: float, duration: float, edge: float = 0.5) -> float:
+    """0 -> 1 over ``edge`` seconds, hold, -> 0 over the last ``edge`` seconds (smooth)."""
+    u = min(t / edge, (duration - t) / edge, 1.0)
+    return 0.0 if u <= 0 else 0.5 - 0.5 * math.cos(math.pi * u)
+
+
+EXPRESSIONS: dict[str, dict[int, float]] = {
+    "joy": {53: 140, 54: 140, 59: 160, 60: 160, 3: 80, 33: 40, 34: 40},
+    "sadness": {31: 160, 32: 160, 35: -80, 36: -80, 59: -120, 60: -120, 52: 60},
+    "anger": {31: -160, 32: -160, 33: -110, 34: -110, 37: 70, 38: 70, 52: 90, 59: -60, 60: -60},
+    "fear": {31: 220, 32: 220, 33: 200, 34: 200, 35: 160, 36: 160, 3: 180, 53: 70, 54: 70},
+    "disgust": {51: -130, 59: -50, 60: -40, 37: 40, 38: 40, 31: -70, 32: -70},
+    "surprise": {31: 300, 32: 300, 33: 320, 34: 320, 35: 260, 36: 260, 3: 420},
+}
+
+
+def _expression(kind: str, duration: float) -> Callable[[float], dict[int, float]]:
+    target = EXPRESSIONS[kind]
+    return lambda t: {f: v * _ramp(t, duration) for f, v in target.items()}
+
+
+def _speech(t: float) -> dict[int, float]:
+    """Syllable-like mouth motion at about 3.5 Hz."""
+    syllable = 0.5 - 0.5 * math.cos(2 * math.pi * 3.5 * t)
+    loud = 0.6 + 0.4 * math.sin(2 * math.pi * 0.7 * t)
+    return {
+        3: 260 * syllable * loud,
+        51: -50 * math.sin(2 * math.pi * 2.1 * t),
+        53: 70 * math.sin(2 * math.pi * 1.3 * t),
+        54: 70 * math.sin(2 * math.pi * 1.3 * t + 0.3),
+        59: 40 * math.sin(2 * math.pi * 0.9 * t),
+        60: 40 * math.sin(2 * math.pi * 0.9 * t + 0.2),
+    }
+
+
+def _expressive(t: float) -> dict[int, float]:
+    """Speech plus moving eyebrows and a smile that comes and goes: every tracked FAP varies."""
+    out = _speech(t)
+    brow = 150 * math.sin(2 * math.pi * 0.45 * t)
+    out |= {31: brow, 32: 0.9 * brow, 33: 1.1 * brow, 34: brow, 35: 0.7 * brow, 36: 0.8 * brow}
+    out |= {37: 50 * math.sin(2 * math.pi * 0.3 * t), 38: 45 * math.sin(2 * math.pi * 0.3 * t + 0.5)}
+    smile = 90 * max(0.0, math.sin(2 * math.pi * 0.25 * t))
+    out[53] += smile
+    out[54] += smile
+    out[59] += smile
+    out[60] += smile
+    return out
+
+
+def _still(t: float) -> Pose:
+    return Pose()
+
+
+def _sway(t: float) -> Pose:
+    """The small head motion of a person holding still on purpose (under a degree)."""
+    return Pose(
+        0.5 * math.sin(1.3 * t), 0.6 * math.sin(0.9 * t + 1), 0.3 * math.sin(0.7 * t), 0.3 * math.sin(0.5 * t)
+    )
+
+
+def _turn(limit: float) -> Callable[[float], Pose]:
+    def pose(t: float) -> Pose:
+        return Pose(
+            0.6 * limit * math.sin(2 * math.pi * 0.23 * t),
+            limit * math.sin(2 * math.pi * 0.17 * t),
+            0.4 * limit * math.sin(2 * math.pi * 0.29 * t + 0.7),
+            1.5 * math.sin(0.8 * t),
+            0.8 * math.sin(0.6 * t),
+        )
+
+    return pose
+
+
+def _translate(t: float) -> Pose:
+    return Pose(
+        0.4 * math.sin(1.1 * t),
+        0.5 * math.sin(0.8 * t),
+        0.3 * math.sin(0.6 * t),
+        4.0 * math.sin(2 * math.pi * 0.2 * t),
+        2.0 * math.sin(2 * math.pi * 0.15 * t),
+        5.0 * math.sin(2 * math.pi * 0.1 * t),
+    )
+
+
+def _hard_pose(t: float) -> Pose:
+    base = _turn(10)(t)
+    # A fast turn: 20 degrees and back within half a second, at t = 2 s.
+    swing = 20 * math.sin(math.pi * (t - 2.0) / 0.5) if 2.0 <= t <= 2.5 else 0.0
+    return Pose(base.pitch, base.yaw + swing, base.roll, base.x, base.y, base.z)
+
+
+def _hard_light(t: float) -> float:
+    return 1.0 - 0.45 * _ramp(t - 0.5, 1.5, 0.4) + 0.25 * _ramp(t - 3.0, 1.5, 0.4)
+
+
+PERFORMANCES: dict[str, Performance] = {}
+
+
+def _add(p: Performance) -> None:
+    PERFORMANCES[p.name] = p
+
+
+_add(Performance("neutral", "a neutral face holding still", 3.0, lambda t: {}, _sway))
+for _kind in EXPRESSIONS:
+    _add(Performance(_kind, f"{_kind}, held for 2 s", 3.0, _expression(_kind, 3.0), _sway))
+_add(Performance("speech", "speech-like mouth motion", 5.0, _speech, _sway))
+_add(
+    Performance(
+        "nod",
+        "nodding +-15 degrees while speaking",
+        5.0,
+        _speech,
+        lambda t: Pose(pitch=15 * math.sin(2 * math.pi * 0.5 * t)),
+    )
+)
+_add(
+    Performance(
+        "shake",
+        "shaking the head +-15 degrees while speaking",
+        5.0,
+        _speech,
+        lambda t: Pose(yaw=15 * math.sin(2 * math.pi * 0.5 * t)),
+    )
+)
+_add(
+    Performance(
+        "tilt",
+        "tilting the head +-15 degrees while speaking",
+        5.0,
+        _speech,
+        lambda t: Pose(roll=15 * math.sin(2 * math.pi * 0.5 * t)),
+    )
+)
+_add(
+    Performance(
+        "translate",
+        "expressive, the head moving 4-5 cm but turning under 1 degree",
+        8.0,
+        _expressive,
+        _translate,
+    )
+)
+_add(Performance("turn15", "expressive, the head turning up to 15 degrees", 8.0, _expressive, _turn(15)))
+_add(Performance("turn30", "expressive, the head turning up to 30 degrees", 8.0, _expressive, _turn(30)))
+_add(
+    Performance(
+        "hard",
+        "expressive under a lighting change, noise and blur, a fast 20-degree turn, the right lip corner"
+        " hidden for 8 frames and every marker hidden for 10",
+        5.0,
+        _expressive,
+        _hard_pose,
+        noise=4.0,
+        blur=0.8,
+        lighting=_hard_light,
+        occlusions=(Occlusion(1.0, 1.0 + 8 / 30, ("MR",)), Occlusion(3.5, 3.5 + 10 / 30)),
+    )
+)
+
+
+def protocol_pose(t: float) -> Pose:
+    """The initialisation protocol: still, then a slow nod, then a slow turn (all neutral)."""
+    if t < STILL_S:
+        return Pose()
+    u = (t - STILL_S) / (MOTION_S / 2)
+    if u < 1:
+        return Pose(pitch=8 * math.sin(math.pi * u))
+    return Pose(yaw=12 * math.sin(math.pi * (u - 1)))
+
+
+# ---------------------------------------------------------------------------------- rendering
+
+
+@dataclass
+class Truth:
+    """What is true of one frame: the FAPs (tracked ones, pose in AU), the pose, the markers' pixels."""
+
+    index: int
+    time: float
+    faps: dict[int, float]
+    pose: Pose
+    markers: np.ndarray  # 14 x 2 pixel centres (layout order)
+    visible: np.ndarray  # 14 flags
+    initialising: bool
+
+
+@dataclass
+class SyntheticActor:
+    performance: Performance
+    width: int = 640
+    height: int = 480
+    fps: float = 30.0
+    seed: int = 0
+    #: The actor's own head: how far its markers differ from the template (cm, z and x/y).
+    depth_spread: float = 0.35
+    face_spread: float = 0.1
+    k: np.ndarray = field(init=False)
+    head: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.k = camera_matrix(self.width, self.height)
+        rng = np.random.default_rng(self.seed)
+        jitter = np.column_stack(
+            [rng.normal(0, self.face_spread, (len(NAMES), 2)), rng.normal(0, self.depth_spread, len(NAMES))]
+        )
+        self.head = TEMPLATE_POINTS + jitter
+        self.fapu = fapu_from_markers(self.head)
+        cv2.setRNGSeed(self.seed + 1)
+        self._background = self._make_background()
+
+    @property
+    def frames(self) -> int:
+        return int(round(self.performance.total * self.fps))
+
+    def _make_background(self) -> np.ndarray:
+        y = np.linspace(0, 1, self.height)[:, None]
+        x = np.linspace(0, 1, self.width)[None, :]
+        base = np.stack([70 + 40 * y + 0 * x, 60 + 30 * y + 10 * x, 50 + 20 * x + 0 * y], axis=-1)
+        return base.astype(np.uint8)
+
+    def truth(self, index: int) -> Truth:
+        t = index / self.fps
+        body = t - PROTOCOL_S
+        perf = self.performance
+        if body < 0:
+            pose, faps = protocol_pose(t), {}
+        else:
+            # The performance fades in over half a second: no jump after the protocol.
+            onset = _ramp(body, float("inf"))
+            p = perf.pose(body)
+            pose = Pose(*(onset * v for v in (p.pitch, p.yaw, p.roll, p.x, p.y, p.z)))
+            faps = {f: onset * v for f, v in perf.faps(body).items()}
+        faps = {f: float(faps.get(f, 0.0)) for f in TRACKED_FAPS if f not in POSE_FAPS} | pose.faps()
+        points = self.points_cam(faps, pose)
+        visible = np.ones(len(NAMES), bool)
+        for occ in perf.occlusions:
+            if occ.start <= body < occ.end:
+                for i, n in enumerate(NAMES):
+                    if occ.markers is None or n in occ.markers:
+                        visible[i] = False
+        return Truth(index, t, faps, pose, project(points, self.k), visible, body < 0)
+
+    def points_cam(self, faps: dict[int, float], pose: Pose, points: np.ndarray | None = None) -> np.ndarray:
+        """Head-frame points (the markers by default, moved by the FAPs) in camera coordinates."""
+        if points is None:
+            points = self.head.copy()
+            disp = displacements_from_faps(faps, self.fapu)
+            points[:, :2] += disp
+            mb = NAMES.index("MB")
+            points[mb, 2] -= 0.15 * max(
+                0.0, -disp[mb, 1]
+            )  # an opening jaw swings the lower lip back a little
+        r = rotation(math.radians(pose.pitch), math.radians(pose.yaw), math.radians(pose.roll))
+        moved = (points - PIVOT) @ r.T + PIVOT
+        return moved @ HEAD_TO_CAMERA.T + REST + np.array([pose.x, -pose.y, pose.z])
+
+    def render(self, index: int) -> tuple[np.ndarray, Truth]:
+        truth = self.truth(index)
+        img = self._background.copy()
+        self._draw_face(img, truth)
+        self._draw_markers(img, truth)
+        perf = self.performance
+        body = truth.time - PROTOCOL_S
+        if body >= 0 and any(o.start <= body < o.end for o in perf.occlusions):
+            self._draw_occluder(img, truth)
+        light = perf.lighting(max(body, 0.0))
+        if light != 1.0:
+            img = cv2.convertScaleAbs(img, alpha=light)
+        if perf.blur:
+            img = cv2.GaussianBlur(img, (0, 0), perf.blur)
+        if perf.noise:
+            noise = np.empty(img.shape, np.int16)
+            cv2.randn(noise, 0, perf.noise)
+            img = cv2.add(img, noise, dtype=cv2.CV_8U)
+        return img, truth
+
+    def __iter__(self) -> Iterator[tuple[np.ndarray, Truth]]:
+        for i in range(self.frames):
+            yield self.render(i)
+
+    # -- drawing: a plain face around the markers, then the markers (round, shaded)
+
+    def _px(self, pts: np.ndarray) -> np.ndarray:
+        return np.round(pts * 16).astype(np.int32)  # 4 fractional bits for cv2's shift=4
+
+    def _draw_face(self, img: np.ndarray, truth: Truth) -> None:
+        pose, faps = truth.pose, truth.faps
+        a = np.linspace(0, 2 * math.pi, 48, endpoint=False)
+        outline = np.column_stack([7.3 * np.cos(a), 1.2 + 10.5 * np.sin(a), np.full_like(a, 6.5)])
+        poly = self._px(project(self.points_cam(faps, pose, outline), self.k))
+        cv2.fillPoly(img, [poly], (150, 175, 215), cv2.LINE_AA, 4)
+        for side in (1, -1):
+            eye = np.column_stack(
+                [side * 3.1 + 1.2 * np.cos(a), 2.5 + 0.55 * np.sin(a), np.full_like(a, 8.4)]
+            )
+            cv2.fillPoly(
+                img,
+                [self._px(project(self.points_cam(faps, pose, eye), self.k))],
+                (235, 235, 235),
+                cv2.LINE_AA,
+                4,
+            )
+            pupil = np.column_stack(
+                [side * 3.1 + 0.45 * np.cos(a), 2.5 + 0.45 * np.sin(a), np.full_like(a, 8.5)]
+            )
+            cv2.fillPoly(
+                img,
+                [self._px(project(self.points_cam(faps, pose, pupil), self.k))],
+                (60, 40, 30),
+                cv2.LINE_AA,
+                4,
+            )
+            brow = np.array([[side * 1.2, 3.6, 9.0], [side * 2.9, 3.95, 8.7], [side * 4.5, 3.6, 8.1]])
+            brow[:, 1] += faps.get(31 if side > 0 else 32, 0) * self.fapu.unit("ENS") * np.array([1, 0.5, 0])
+            brow[:, 1] += faps.get(33 if side > 0 else 34, 0) * self.fapu.unit("ENS") * np.array([0, 1, 0.3])
+            pts = self._px(project(self.points_cam(faps, pose, brow), self.k))
+            cv2.polylines(img, [pts], False, (50, 60, 80), 3, cv2.LINE_AA, 4)
+        nose = np.array(
+            [[0.0, 2.0, 9.5], [0.0, -0.6, 11.0], [0.9, -1.4, 9.8], [-0.9, -1.4, 9.8], [0.0, -0.6, 11.0]]
+        )
+        cv2.polylines(
+            img,
+            [self._px(project(self.points_cam(faps, pose, nose), self.k))],
+            False,
+            (110, 130, 175),
+            2,
+            cv2.LINE_AA,
+            4,
+        )
+        markers = self.points_cam(faps, pose)
+        mouth = [NAMES.index(n) for n in ("ML", "MT", "MR", "MB")]
+        lips = self._px(project(markers[mouth], self.k))
+        cv2.fillPoly(img, [lips], (70, 60, 160), cv2.LINE_AA, 4)
+
+    def _draw_markers(self, img: np.ndarray, truth: Truth) -> None:
+        cam = self.points_cam(truth.faps, truth.pose)
+        f = self.k[0, 0]
+        for (u, v), z, seen in zip(truth.markers, cam[:, 2], truth.visible, strict=True):
+            if not seen:
+                continue
+            r = f * MARKER_RADIUS_CM / z
+            c = (int(round(u * 16)), int(round(v * 16)))
+            for frac, colour in ((1.0, (0, 150, 0)), (0.7, (40, 215, 40)), (0.35, (130, 255, 130))):
+                cv2.circle(img, c, int(round(r * frac * 16)), colour, -1, cv2.LINE_AA, 4)
+
+    def _draw_occluder(self, img: np.ndarray, truth: Truth) -> None:
+        hidden = truth.markers[~truth.visible]
+        lo = hidden.min(axis=0) - 14
+        hi = hidden.max(axis=0) + 14
+        cv2.rectangle(img, (int(lo[0]), int(lo[1])), (int(hi[0]), int(hi[1])), (120, 135, 160), -1)
+
+    # -- ground truth files
+
+    def ground_truth(self) -> FapSequence:
+        """The true FAPs of every frame after the protocol, as a FAP sequence (with the true FAPU)."""
+        from fap.conformation import Conformation
+
+        frames = []
+        for i in range(self.frames):
+            t = self.truth(i)
+            if not t.initialising:
+                frames.append(Frame.from_faps(t.faps, index=i, time=t.time))
+        return FapSequence(
+            frames, fps=self.fps, name=self.performance.name, conformation=Conformation(self.fapu)
+        )
+
+    def write(self, video: str, *, truth: str | None = None) -> int:
+        """Write the performance as a video (.mkv: lossless FFV1; .mp4: mp4v) and, beside it, the truth:
+        ``NAME.truth.jsonl`` (FAPs) and ``NAME.pose.json`` (pose and marker pixels per frame)."""
+        from pathlib import Path
+
+        from fap.io import write as write_faps
+
+        fourcc = cv2.VideoWriter_fourcc(*("FFV1" if video.endswith(".mkv") else "mp4v"))
+        out = cv2.VideoWriter(video, fourcc, self.fps, (self.width, self.height))
+        if not out.isOpened():
+            raise OSError(f"cannot write the video {video}")
+        poses = []
+        for img, t in self:
+            out.write(img)
+            poses.append({"index": t.index, "pose": vars(t.pose), "markers": t.markers.round(3).tolist()})
+        out.release()
+        stem = Path(truth) if truth else Path(video).with_suffix("")
+        write_faps(self.ground_truth(), str(stem) + ".truth.jsonl")
+        Path(str(stem) + ".pose.json").write_text(json.dumps(poses))
+        return self.frames
+
+
+def actor(spec: str = "synthetic", **kwargs) -> SyntheticActor:
+    """``synthetic`` or ``synthetic:NAME`` (a performance name) to an actor."""
+    _, _, name = spec.partition(":")
+    name = name or "turn15"
+    if name not in PERFORMANCES:
+        from fap.errors import FapError
+
+        raise FapError(f"no synthetic performance {name!r}; there are: {', '.join(PERFORMANCES)}")
+    return SyntheticActor(PERFORMANCES[name], **kwargs)

@@ -1,0 +1,501 @@
+"""The tracker: markers in video frames to FAPs, stage by stage.
+
+1. Initialisation (the protocol): find the 14 markers in the first frame, track them through the still
+   second (their mean is the neutral configuration; it sets the search regions and the FAPU), optionally
+   calibrate the colour range, then through the neutral nod and turn (their tracks give the markers'
+   depths, :mod:`tracker.sfm`).
+2. Per frame: search regions around each group's predicted markers (kept apart), blobs found by
+   adaptive sampling (:mod:`tracker.segment`), one blob per marker by nearest prediction (never two
+   markers on one blob), recovery of lost markers by widening their regions and, when every marker is
+   lost, by locating the face again over the whole frame.
+3. Head-motion correction, by either method:
+   * ``"3d"`` (the default): head pose from the four references with ``cv2.solvePnP`` on the estimated
+     3-D markers; each expression marker's displacement read in the head's own frame (its viewing ray
+     cut with the face-parallel plane through its neutral position).
+   * ``"homography"`` (the seed's): the homography from the current reference quad to the neutral one
+     maps every marker back to initialisation space; pose from ``cv2.decomposeHomographyMat``.
+4. Displacements / FAPU -> FAPs (:mod:`tracker.head`); head pitch, yaw, roll -> FAPs 48-50.
+Smoothing is applied by the caller (:mod:`tracker.smoothing`) so it can be chosen per use.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from fap.conformation import Conformation
+from fap.errors import FapError
+from fap.fapu import AU, FAPU
+
+from .geometry import HEAD_TO_CAMERA, angles, camera_matrix
+from .head import TEMPLATE_POINTS, faps_from_displacements, fapu_from_markers
+from .layout import DEFAULT_LAYOUT, EXPRESSION, REFERENCES, Layout
+from .segment import STRIDES, Acceptance, Box, RegionScan, early_stop, find_blobs, split_cluster
+from .sfm import estimate_structure, solve_pose
+
+METHODS = ("3d", "homography")
+_REF = np.array([0, 1, 2, 3])
+_EXPR = np.arange(4, 14)
+
+
+class TrackingError(FapError):
+    """The tracker cannot go on (no face at the start, a protocol that failed)."""
+
+
+@dataclass
+class Result:
+    """One tracked frame."""
+
+    index: int
+    faps: dict[int, float]
+    pose: tuple[float, float, float]  # pitch, yaw, roll in degrees (relative to neutral)
+    markers: np.ndarray  # 14 x 2 pixels (found or predicted)
+    found: np.ndarray  # 14 flags
+    regions: list[Box] = field(default_factory=list)
+
+
+@dataclass
+class _Init:
+    frames: list = field(default_factory=list)  # pixel positions per frame (14 x 2)
+    areas: list = field(default_factory=list)
+
+
+class Tracker:
+    """Feed frames in order with :meth:`track`; it returns None while initialising, then a
+    :class:`Result` per frame."""
+
+    def __init__(
+        self,
+        *,
+        fps: float = 30.0,
+        layout: Layout = DEFAULT_LAYOUT,
+        method: str = "3d",
+        focal: float | None = None,
+        still_s: float = 1.0,
+        motion_s: float = 2.0,
+        calibrate: bool = False,
+    ) -> None:
+        if method not in METHODS:
+            raise FapError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+        self.fps = fps
+        self.layout = layout
+        self.method = method
+        self.focal = focal
+        self.still = max(1, round(still_s * fps))
+        self.motion = max(0, round(motion_s * fps))
+        self.calibrate = calibrate
+        self.low, self.high = layout.hsv_arrays()
+        self.groups = [np.array(g) for g in layout.groups().values()]
+        sizes = [len(g) for g in self.groups]
+        self._group_order = (np.concatenate(self.groups), np.cumsum([0] + sizes[:-1]))
+        self._group_sizes = np.array(sizes)
+        self._marker_group = np.zeros(14, int)
+        for k, g in enumerate(self.groups):
+            self._marker_group[g] = k
+        self.k: np.ndarray | None = None
+        self.size = (0, 0)
+        self._init = _Init()
+        self.ready = False
+        self.frames_seen = 0
+        self.pos: np.ndarray | None = None  # last positions (14 x 2)
+        self.vel = np.zeros((14, 2))
+        self.lost = np.zeros(14, int)  # frames since each marker was last found
+        self.accept = Acceptance()
+        self.lost_frames = 0  # frames with at least one marker lost
+        self.relocations = 0
+        self.rejected = 0  # marker detections refused because they broke the layout's order
+        self._last_disp = np.zeros((14, 2))
+        self._pose_guess = None
+        self._last_pose = (0.0, 0.0, 0.0)
+        self._h_prev = None
+        self._mask: np.ndarray | None = None
+
+    # ------------------------------------------------------------------------------------ public
+
+    @property
+    def conformation(self) -> Conformation:
+        """The performer's conformation: marker feature points (head frame, cm) and the FAPU."""
+        if not self.ready:
+            raise TrackingError("the tracker is not initialised yet")
+        points = {
+            m.feature_point: self.model[i] for i, m in enumerate(self.layout.markers) if m.feature_point
+        }
+        return Conformation.from_points(points, fapu=self.fapu_cm, name="performer")
+
+    def track(self, frame: np.ndarray, index: int) -> Result | None:
+        if self.k is None:
+            h, w = frame.shape[:2]
+            self.size = (w, h)
+            self.k = camera_matrix(w, h, self.focal)
+        self.frames_seen += 1
+        if self.pos is None:
+            self._locate(frame, first=True)
+            return None
+        found, regions = self._follow(frame)
+        if not self.ready:
+            self._collect(frame, found)
+            return None
+        return self._measure(index, found, regions)
+
+    # ------------------------------------------------------------------------------ initialisation
+
+    def _locate(self, frame: np.ndarray, first: bool) -> bool:
+        """Find the face over the whole frame: blobs matched to the expected layout (the template at
+        the start, the last tracked configuration when recovering) by a similarity fit (ICP)."""
+        w, h = self.size
+        blobs = find_blobs(frame, Box(0, 0, w, h), self.low, self.high, self.accept)
+        if first:
+            if len(blobs) < 14:
+                raise TrackingError(
+                    f"found {len(blobs)} of the 14 markers in the first frame: check the lighting and the"
+                    " colour range (the layout file's hsv), or try --calibrate"
+                )
+            blobs = blobs[np.argsort(-blobs[:, 2])[:14]]
+            expected = TEMPLATE_POINTS[:, :2] * np.array([1, -1])  # frontal view, image axes
+        else:
+            if len(blobs) < 12:
+                return False
+            expected = self.pos
+        pts = blobs[:, :2]
+        match, fitted = _fit_layout(expected, pts)
+        if first and (match < 0).any():
+            raise TrackingError("the 14 markers found in the first frame do not match the layout")
+        if not first and ((match < 0).sum() > 2 or (match[_REF] < 0).any()):
+            return False
+        pos = fitted
+        pos[match >= 0] = pts[match[match >= 0]]
+        self.pos = pos
+        self.vel[:] = 0
+        self.lost[:] = np.where(match >= 0, 0, self.lost + 1)
+        if first:
+            self._init.frames.append(pos.copy())
+            self._init.areas.append(blobs[match, 2].tolist())
+        return True
+
+    def _collect(self, frame: np.ndarray, found: np.ndarray) -> None:
+        init = self._init
+        if not found.all():
+            raise TrackingError(
+                f"lost {', '.join(self.layout.names[i] for i in np.flatnonzero(~found))} during"
+                " initialisation: keep the face neutral and in view for the first seconds"
+            )
+        init.frames.append(self.pos.copy())
+        if len(init.frames) == self.still and self.calibrate:
+            self._calibrate(frame)
+        if len(init.frames) >= self.still + self.motion:
+            self._finish_init()
+
+    def _calibrate(self, frame: np.ndarray) -> None:
+        """Colour range from the markers' own pixels on the neutral frame."""
+        hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+        r = max(1, int(math.sqrt(np.median(self._init.areas[0]) / math.pi) * 0.6))
+        samples = np.concatenate(
+            [
+                hsv[int(y) - r : int(y) + r + 1, int(x) - r : int(x) + r + 1].reshape(-1, 3)
+                for x, y in self.pos
+            ]
+        )
+        hue = np.median(samples[:, 0])
+        self.low = np.array(
+            [
+                max(0, hue - 12),
+                max(40, np.percentile(samples[:, 1], 5) * 0.6),
+                max(30, np.percentile(samples[:, 2], 5) * 0.6),
+            ],
+            np.uint8,
+        )
+        self.high = np.array([min(180, hue + 12), 255, 255], np.uint8)
+
+    def _finish_init(self) -> None:
+        init = self._init
+        tracks = np.array(init.frames)
+        self.neutral_px = tracks[: self.still].mean(0)
+        self.area = area = float(np.median(init.areas[0]))
+        self.accept = Acceptance(min_area=max(3.0, area * 0.2), max_area=area * 5 + 30)
+        self.radius = math.sqrt(area / math.pi)
+        # FAPU in initialisation-space pixels (FAP axes: x = image x, y = -image y).
+        self.fapu_px = fapu_from_markers(self.neutral_px * np.array([1, -1]))
+        self._init_space = self.neutral_px.copy()
+        # Pairs of markers of one group that are well apart along an axis on the neutral face: their order
+        # there must hold in initialisation space (expression moves markers less than half that far).
+        self._order_pairs = [
+            (int(i), int(j), axis, float(np.sign(self.neutral_px[j, axis] - self.neutral_px[i, axis])))
+            for g in self.groups
+            for a, i in enumerate(g)
+            for j in g[a + 1 :]
+            for axis in (0, 1)
+            if abs(self.neutral_px[j, axis] - self.neutral_px[i, axis]) > 0.25 * self.fapu_px.MW0
+        ]
+        model, poses = estimate_structure(tracks, self.k, TEMPLATE_POINTS, self.still)
+        self.model = model
+        self.fapu_cm = fapu_from_markers(model)
+        self._pose_guess = poses[-1]
+        self.ready = True
+
+    # ------------------------------------------------------------------------------------ tracking
+
+    def _regions(self, pred: np.ndarray) -> list[Box]:
+        """Each group's box: its predicted markers plus a margin that grows with speed and with the
+        frames its markers have been lost; then kept apart."""
+        w, h = self.size
+        radius = getattr(self, "radius", 5.0)
+        order, starts = self._group_order
+        p = pred[order]
+        lo = np.minimum.reduceat(p, starts)
+        hi = np.maximum.reduceat(p, starts)
+        lost = np.minimum(np.maximum.reduceat(self.lost[order], starts), 5)
+        speed = np.maximum.reduceat(np.abs(self.vel[order]).max(1), starts)
+        margin = (3 * radius + 1.5 * speed + 2 * radius * lost)[:, None]
+        lo = np.maximum(np.floor(lo - margin), 0).astype(int)
+        hi = np.minimum(np.ceil(hi + margin), (w, h)).astype(int)
+        # The gate of each group's matching: how far a blob may be from its prediction.
+        self._gates = (4 * radius + 2 * speed + 2 * radius * lost).tolist()
+        return _separate(lo, hi, [pred[g] for g in self.groups])
+
+    def _follow(self, frame: np.ndarray) -> tuple[np.ndarray, list[Box]]:
+        pred = self.pos + self.vel
+        boxes = self._regions(pred)
+        if self._mask is None or self._mask.shape != frame.shape[:2]:
+            self._mask = np.zeros(frame.shape[:2], np.uint8)
+        scan = RegionScan(frame, boxes, self.low, self.high, self._mask, self.accept)
+        new = pred.copy()
+        found = np.zeros(14, bool)
+        if scan.n > 1:
+            group = scan.assign_groups(boxes)
+            blobs, level = scan.blobs, scan.level
+            if self.ready and (scan.stats[:, 4] > 1.6 * self.area).any():
+                blobs, group, level = self._split_merged(scan, group, pred)
+            usable = (group >= 0) & (level < len(STRIDES))
+            good = usable & self.accept.ok(blobs)
+            sampled = good & early_stop(group, level, self._group_sizes)
+            match = _assign_all(pred, self._marker_group, blobs[sampled, :2], group[sampled], self._gates)
+            if (match < 0).any() and (good & ~sampled).any():
+                # Sampling stopped early on the wrong clusters, or a marker is missing: take them all.
+                sampled = good
+                match = _assign_all(pred, self._marker_group, blobs[sampled, :2], group[sampled], self._gates)
+            found = match >= 0
+            new[found] = blobs[sampled, :2][match[found]]
+        if self.ready and found[_REF].all() and not _same_turn(new[_REF], self.neutral_px[_REF]):
+            found[_REF] = False  # a reference quad turned inside out: two references swapped
+            self.rejected += 4
+        # References lost two frames running: locate the face again over the whole frame.
+        lost_refs = self.ready and not found[_REF].all() and self.lost[_REF].max() >= 1
+        if lost_refs and self._locate(frame, first=False):
+            self.relocations += 1
+            return self.lost == 0, boxes
+        self.vel = np.where(found[:, None], 0.6 * (new - self.pos), 0.0)
+        if self.ready and found[_REF].all():
+            # Initialisation space (the homography of the reference quad): where a lost marker is looked
+            # for, its last place there carried by the current head motion.
+            h = cv2.getPerspectiveTransform(
+                new[_REF].astype(np.float32), self.neutral_px[_REF].astype(np.float32)
+            )
+            mapped = cv2.perspectiveTransform(new.reshape(-1, 1, 2), h).reshape(-1, 2)
+            swapped = found & self._out_of_order(mapped)
+            if swapped.any():  # never take a swap silently: those markers count as lost this frame
+                found &= ~swapped
+                self.rejected += int(swapped.sum())
+            if not found.all():
+                back = cv2.perspectiveTransform(self._init_space[~found].reshape(-1, 1, 2), np.linalg.inv(h))
+                new[~found] = back.reshape(-1, 2)
+            self._init_space[found] = mapped[found]
+        self.pos = new
+        self.lost = np.where(found, 0, self.lost + 1)
+        if not found.all():
+            self.lost_frames += 1
+        return found, boxes
+
+    def _out_of_order(self, mapped: np.ndarray) -> np.ndarray:
+        """Markers whose initialisation-space place breaks their group's neutral order (a brow marker
+        now left of its inner neighbour, the upper lip below the lower): the sign of a swap."""
+        bad = np.zeros(14, bool)
+        for i, j, axis, sign in self._order_pairs:
+            if (mapped[j, axis] - mapped[i, axis]) * sign < 0:
+                bad[i] = bad[j] = True
+        return bad
+
+    def _split_merged(self, scan: RegionScan, group: np.ndarray, pred: np.ndarray):
+        """Clusters over 1.6 marker areas with several predicted markers on them, shared among those."""
+        rows, groups, levels = [scan.blobs], [group], [scan.level]
+        for label in np.flatnonzero((scan.stats[:, 4] > 1.6 * self.area) & (group >= 0)):
+            g = self.groups[group[label]]
+            parts = split_cluster(scan.labels, int(label), scan.stats[label], pred[g] - scan.origin)
+            if len(parts):
+                rows.append(parts + (*scan.origin, 0, 0, 0))
+                groups.append(np.full(len(parts), group[label]))
+                levels.append(np.full(len(parts), scan.level[label]))
+                group[label] = -1  # the whole cluster is no longer a candidate
+        return np.concatenate(rows), np.concatenate(groups), np.concatenate(levels)
+
+    # ------------------------------------------------------------------------------ measurement
+
+    def _measure(self, index: int, found: np.ndarray, regions: list[Box]) -> Result:
+        if self.method == "3d":
+            disp, pose = self._measure_3d(found)
+            fapu = self.fapu_cm
+        else:
+            disp, pose = self._measure_homography(found)
+            fapu = self.fapu_px
+        disp[~found] = self._last_disp[~found]  # a lost marker holds its last displacement
+        self._last_disp = np.where(found[:, None], disp, self._last_disp)
+        faps = faps_from_displacements(disp, fapu)
+        pitch, yaw, roll = pose
+        faps |= {48: math.radians(pitch) / AU, 49: math.radians(yaw) / AU, 50: math.radians(roll) / AU}
+        return Result(index, faps, pose, self.pos.copy(), found, regions)
+
+    def _measure_3d(self, found: np.ndarray):
+        if found[_REF].all():
+            r, t = solve_pose(self.model[_REF], self.pos[_REF], self.k, self._pose_guess)
+            self._pose_guess = (r, t)
+        else:
+            r, t = self._pose_guess
+        rel = HEAD_TO_CAMERA @ r
+        pitch, yaw, roll = (math.degrees(a) for a in angles(rel))
+        # Each marker's ray, cut with the plane through its neutral position parallel to the face.
+        kinv = np.linalg.inv(self.k)
+        rays = np.column_stack([self.pos, np.ones(14)]) @ kinv.T
+        normal = r[:, 2]
+        origins = self.model @ r.T + t
+        lam = (origins @ normal) / (rays @ normal)
+        points = rays * lam[:, None]
+        head = (points - t) @ r  # back into the head frame
+        disp = head[:, :2] - self.model[:, :2]
+        return disp, (pitch, yaw, roll)
+
+    def _measure_homography(self, found: np.ndarray):
+        if found[_REF].all():
+            h = cv2.getPerspectiveTransform(
+                self.pos[_REF].astype(np.float32), self.neutral_px[_REF].astype(np.float32)
+            )
+            self._h_prev = h
+        else:
+            h = self._h_prev if self._h_prev is not None else np.eye(3)
+        mapped = cv2.perspectiveTransform(self.pos.reshape(-1, 1, 2), h).reshape(-1, 2)
+        disp = (mapped - self.neutral_px) * np.array([1, -1])
+        pose = self._pose_from_homography(np.linalg.inv(h))
+        return disp, pose
+
+    def _pose_from_homography(self, h_to_current: np.ndarray) -> tuple[float, float, float]:
+        """The physical decomposition: the plane faces the camera, and the rotation changes least."""
+        _, rs, _, normals = cv2.decomposeHomographyMat(h_to_current, self.k)
+        best, best_cost = None, float("inf")
+        prev = np.radians(self._last_pose)
+        for r, n in zip(rs, normals, strict=True):
+            # OpenCV's plane is n.X = d > 0: the face's plane, seen from the front within 60 degrees, has
+            # its normal along +z; the other candidates are mirror solutions.
+            if n[2, 0] < 0.5:
+                continue
+            a = np.array(angles(HEAD_TO_CAMERA @ r @ HEAD_TO_CAMERA))
+            cost = float(np.abs(a - prev).sum())
+            if cost < best_cost:
+                best, best_cost = a, cost
+        if best is None:
+            return self._last_pose
+        self._last_pose = tuple(math.degrees(v) for v in best)
+        return self._last_pose
+
+
+def _fit_layout(expected: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Match an expected marker configuration to blobs: start from their centroids and spreads, then
+    alternate nearest matching and a similarity fit (ICP). Returns the match and the fitted layout."""
+    spread = np.sqrt(((expected - expected.mean(0)) ** 2).sum(1).mean())
+    scale = np.sqrt(((pts - pts.mean(0)) ** 2).sum(1).mean()) / spread
+    fitted = (expected - expected.mean(0)) * scale + pts.mean(0)
+    d = np.sqrt(((expected[:, None] - expected[None]) ** 2).sum(2)) + np.eye(len(expected)) * 1e9
+    spacing = float(np.median(d.min(1)))  # typical distance to the nearest marker
+    gate = 2.0 * spacing * scale
+    for _ in range(8):
+        match = _assign(fitted, pts, gate)
+        ok = match >= 0
+        if ok.sum() < 3:
+            break
+        m, _ = cv2.estimateAffinePartial2D(expected[ok], pts[match[ok]])
+        if m is None:
+            break
+        fitted = expected @ m[:, :2].T + m[:, 2]
+        gate = max(0.45 * spacing * math.hypot(m[0, 0], m[1, 0]), 2.0)
+    return _assign(fitted, pts, gate), fitted
+
+
+def _same_turn(quad: np.ndarray, neutral: np.ndarray) -> bool:
+    """Whether a quadrilateral keeps the turning direction of its corners (no corner swapped)."""
+
+    def turns(q):
+        e = np.roll(q, -1, axis=0) - q
+        return np.sign(e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0])
+
+    return bool((turns(quad[[0, 2, 3, 1]]) == turns(neutral[[0, 2, 3, 1]])).all())
+
+
+def _assign_all(
+    pred: np.ndarray, marker_group: np.ndarray, pts: np.ndarray, pts_group: np.ndarray, gates
+) -> np.ndarray:
+    """One-to-one matching of every marker to a blob of its own region, nearest pairs first, within
+    its region's gate. Returns, per marker, the index of its blob or -1."""
+    match = np.full(len(pred), -1)
+    if not len(pts):
+        return match
+    d = np.sqrt(((pred[:, None, :] - pts[None, :, :]) ** 2).sum(2))
+    d[marker_group[:, None] != pts_group[None, :]] = np.inf
+    d[d > np.asarray(gates)[marker_group][:, None]] = np.inf
+    order = np.argsort(d, axis=None)[: int(np.isfinite(d).sum())]
+    taken = set()
+    for flat in order.tolist():
+        i, j = divmod(flat, len(pts))
+        if match[i] < 0 and j not in taken:
+            match[i] = j
+            taken.add(j)
+    return match
+
+
+def _assign(pred: np.ndarray, pts: np.ndarray, gate: float) -> np.ndarray:
+    """One-to-one matching of predictions to points, nearest pairs first, within ``gate`` pixels.
+    Returns, per prediction, the index of its point or -1."""
+    match = np.full(len(pred), -1)
+    if len(pts) == 0:
+        return match
+    d = np.sqrt(((pred[:, None, :] - pts[None, :, :]) ** 2).sum(2))
+    if len(pred) == 1:
+        j = int(d[0].argmin())
+        if d[0, j] <= gate:
+            match[0] = j
+        return match
+    taken = np.zeros(len(pts), bool)
+    for flat in np.argsort(d, axis=None):
+        i, j = divmod(int(flat), len(pts))
+        if d[i, j] > gate:
+            break
+        if match[i] < 0 and not taken[j]:
+            match[i] = j
+            taken[j] = True
+    return match
+
+
+def _separate(lo: np.ndarray, hi: np.ndarray, points: list[np.ndarray]) -> list[Box]:
+    """Boxes (corners ``lo``, ``hi``: groups x 2) kept apart: where two overlap, both are cut at the
+    midline of the widest gap between their groups' markers (in x or in y). Groups whose markers
+    interleave both ways are left as they are."""
+    overlap = (np.minimum(hi[:, None], hi[None]) > np.maximum(lo[:, None], lo[None])).all(2)
+    boxes = np.concatenate([lo, hi], axis=1)
+    for i, j in zip(*np.nonzero(np.triu(overlap, 1)), strict=True):
+        pa, pb = points[i], points[j]
+        best = None
+        for axis in (0, 1):
+            for first, second, low_is_i in ((pa, pb, True), (pb, pa, False)):
+                top = first[:, axis].max()
+                gap = second[:, axis].min() - top
+                if gap > 0 and (best is None or gap > best[0]):
+                    best = (gap, axis, low_is_i, int(round(top + gap / 2)))
+        if best is None:
+            continue
+        _, axis, low_is_i, cut = best
+        below, above = (i, j) if low_is_i else (j, i)
+        boxes[below, 2 + axis] = min(boxes[below, 2 + axis], cut)
+        boxes[above, axis] = max(boxes[above, axis], cut)
+    return [Box(*row) for row in boxes.tolist()]
+
+
+__all__ = ["Tracker", "Result", "TrackingError", "METHODS", "FAPU", "EXPRESSION", "REFERENCES"]
