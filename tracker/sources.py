@@ -112,3 +112,24 @@ def open_source(spec: str, *, fps: float | None = None) -> Source:
             " synthetic[:NAME])"
         )
     return CaptureSource(str(path), spec, False, fps)
+
+
+class Paced(Source):
+    """Any source played at its own frame rate, as a camera would deliver it (a live source)."""
+
+    def __init__(self, inner: Source) -> None:
+        self.inner = inner
+        self.fps, self.name, self.count, self.live = inner.fps, inner.name, inner.count, True
+
+    def __iter__(self):
+        import time
+
+        start = time.monotonic()
+        for index, frame in self.inner:
+            delay = start + index / self.fps - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            yield index, frame
+
+    def close(self) -> None:
+        self.inner.close()

@@ -421,13 +421,18 @@ def _fit_layout(expected: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def _same_turn(quad: np.ndarray, neutral: np.ndarray) -> bool:
-    """Whether a quadrilateral keeps the turning direction of its corners (no corner swapped)."""
+    """Whether the reference quadrilateral (RL, RR, FL, FR) keeps the turning direction of its corners
+    on the neutral face: two swapped corners turn one of them inside out."""
 
     def turns(q):
-        e = np.roll(q, -1, axis=0) - q
-        return np.sign(e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0])
+        p = [q[0], q[2], q[3], q[1]]  # RL, FL, FR, RR: around the quad
+        out = []
+        for k in range(4):
+            (ax, ay), (bx, by), (cx, cy) = p[k], p[(k + 1) % 4], p[(k + 2) % 4]
+            out.append((bx - ax) * (cy - by) - (by - ay) * (cx - bx) > 0)
+        return out
 
-    return bool((turns(quad[[0, 2, 3, 1]]) == turns(neutral[[0, 2, 3, 1]])).all())
+    return turns(quad.tolist()) == turns(neutral.tolist())
 
 
 def _assign_all(

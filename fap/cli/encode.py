@@ -19,7 +19,7 @@ from .common import EXIT_INTERRUPTED, EXIT_OK, entry, parser
 def main(argv: list[str]) -> int:
     from tracker.layout import load_layout
     from tracker.session import SMOOTHING, Session
-    from tracker.sources import open_source
+    from tracker.sources import Paced, open_source
     from tracker.synthetic import PERFORMANCES
     from tracker.tracker import METHODS
 
@@ -44,6 +44,9 @@ def main(argv: list[str]) -> int:
     p.add_argument("--fps", type=float, help="frame rate of an image folder or to override the video's")
     p.add_argument("--max-frames", type=int, help="stop after this many source frames")
     p.add_argument(
+        "--realtime", action="store_true", help="play a file or the actor at its frame rate, like a camera"
+    )
+    p.add_argument(
         "--debug-video", metavar="FILE", help="write the input with markers, regions and pose drawn"
     )
     p.add_argument("--fap-quant", type=int, default=1, help="bitstream quantiser 0..31 (default 1)")
@@ -56,6 +59,8 @@ def main(argv: list[str]) -> int:
     if to_stdout and fmt == "fba" and sys.stdout.isatty():
         raise FapError("refusing to write a binary stream to a terminal: use -o FILE or a pipe")
     source = open_source(args.source, fps=args.fps)
+    if args.realtime and not source.live:
+        source = Paced(source)
     session = Session(
         source,
         method=args.method,

@@ -1,0 +1,279 @@
+"""The tracker, stage by stage on synthetic frames with exact expectations, then end to end against the
+synthetic actor's ground truth."""
+
+import json
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from fap.errors import FapError
+from tracker.evaluate import evaluate
+from tracker.geometry import angles, camera_matrix, rotation
+from tracker.head import TEMPLATE_POINTS, displacements_from_faps, faps_from_displacements, fapu_from_markers
+from tracker.layout import DEFAULT_LAYOUT, NAMES, load_layout
+from tracker.segment import Acceptance, Box, RegionScan, early_stop, find_blobs
+from tracker.sfm import estimate_structure
+from tracker.smoothing import Gaussian, OneEuro
+from tracker.sources import open_source
+from tracker.synthetic import PERFORMANCES, SyntheticActor, actor
+from tracker.tracker import Tracker, _assign_all, _same_turn, _separate
+
+LOW, HIGH = DEFAULT_LAYOUT.hsv_arrays()
+
+
+def disc_image(centres, radius=4.5, size=(120, 160)):
+    """Green shaded discs at sub-pixel centres on a skin-coloured background."""
+    img = np.full((*size, 3), (150, 175, 215), np.uint8)
+    for x, y in centres:
+        c = (int(round(x * 16)), int(round(y * 16)))
+        for frac, colour in ((1.0, (0, 150, 0)), (0.7, (40, 215, 40)), (0.35, (130, 255, 130))):
+            cv2.circle(img, c, int(round(radius * frac * 16)), colour, -1, cv2.LINE_AA, 4)
+    return img
+
+
+# ------------------------------------------------------------------------------------ layout, head
+
+
+def test_default_layout_and_a_user_layout(tmp_path):
+    assert DEFAULT_LAYOUT.names == NAMES and len(NAMES) == 14
+    assert {m.name: m.feature_point for m in DEFAULT_LAYOUT.markers}["ML"] == "8.3"
+    text = json.dumps(
+        {
+            "hsv": {"low": [100, 80, 60], "high": [130, 255, 255]},
+            "markers": [
+                {"name": m.name, "role": m.role, "group": m.group, "feature_point": m.feature_point}
+                for m in DEFAULT_LAYOUT.markers
+            ],
+        }
+    )
+    (tmp_path / "blue.json").write_text(text)
+    blue = load_layout(tmp_path / "blue.json")
+    assert blue.hsv_low == (100, 80, 60) and blue.names == NAMES
+    (tmp_path / "bad.json").write_text('{"hsv": {"low": [0,0,0], "high": [1,1,1]}, "markers": []}')
+    with pytest.raises(FapError, match="lacks the markers RL, RR"):
+        load_layout(tmp_path / "bad.json")
+
+
+def test_rotation_angles_round_trip_and_conventions():
+    for pitch, yaw, roll in [(0.1, -0.4, 0.25), (-0.5, 0.3, -0.2), (0, 0, 0)]:
+        assert np.allclose(angles(rotation(pitch, yaw, roll)), (pitch, yaw, roll))
+    nose = np.array([0, 0, 1.0])
+    assert (rotation(0.2, 0, 0) @ nose)[1] < 0  # pitch positive: chin (and nose) down
+    assert (rotation(0, 0.2, 0) @ nose)[0] > 0  # yaw positive: toward the face's left (+x)
+    assert (rotation(0, 0, 0.2) @ np.array([0, 1.0, 0]))[0] < 0  # roll positive: top toward the right
+
+
+def test_fapu_from_the_template_and_faps_round_trip():
+    fapu = fapu_from_markers(TEMPLATE_POINTS)
+    assert pytest.approx((5.0, 2.5, 4.0, 6.2)) == (fapu.MW0, fapu.MNS0, fapu.ENS0, fapu.ES0)
+    faps = {
+        3: 300.0,
+        51: -40.0,
+        53: 120.0,
+        54: 80.0,
+        59: 60.0,
+        60: -30.0,
+        31: 150.0,
+        36: -70.0,
+        37: 40.0,
+        38: 20.0,
+    }
+    disp = displacements_from_faps(faps, fapu)
+    mb = NAMES.index("MB")
+    assert disp[mb, 1] == pytest.approx(-300 * 2.5 / 1024)  # open_jaw 300 lowers MB by 300 MNS
+    back = faps_from_displacements(disp, fapu)
+    for f, v in faps.items():
+        assert back[f] == pytest.approx(v)
+    assert back[52] == 0  # the jaw is open: the lower lip is not raised
+    lip = faps_from_displacements(displacements_from_faps({52: 80.0}, fapu), fapu)
+    assert lip[52] == pytest.approx(80) and lip[3] == 0
+
+
+# ---------------------------------------------------------------------------------- segmentation
+
+
+def test_blob_centroids_are_sub_pixel_exact():
+    centres = [(40.3, 30.6), (90.75, 70.2), (120.5, 40.1)]
+    blobs = find_blobs(disc_image(centres), Box(0, 0, 160, 120), LOW, HIGH, Acceptance())
+    found = sorted(map(tuple, blobs[:, :2].round(3)))
+    for (x, y), (fx, fy) in zip(sorted(centres), found, strict=True):
+        assert abs(fx - x) < 0.15 and abs(fy - y) < 0.15
+
+
+def test_acceptance_rejects_specks_and_streaks():
+    img = disc_image([(40, 40)])
+    cv2.line(img, (80, 20), (150, 24), (0, 200, 0), 2)  # a green streak: too elongated
+    img[100, 100] = (0, 200, 0)  # a one-pixel speck
+    blobs = find_blobs(img, Box(0, 0, 160, 120), LOW, HIGH, Acceptance())
+    assert len(blobs) == 1 and abs(blobs[0, 0] - 40) < 0.2
+
+
+def test_adaptive_sampling_stops_at_the_level_that_finds_enough():
+    img = disc_image([(20, 20), (60, 60), (100, 30)], radius=6)
+    img = cv2.circle(img, (140, 100), 1, (0, 220, 0), -1)  # a small blob only fine grids hit
+    box = Box(0, 0, 160, 120)
+    accept = Acceptance(min_area=4)
+    assert len(find_blobs(img, box, LOW, HIGH, accept)) == 4
+    assert len(find_blobs(img, box, LOW, HIGH, accept, wanted=3)) == 3  # the small one is never sampled
+    scan = RegionScan(img, [box], LOW, HIGH, np.zeros(img.shape[:2], np.uint8), accept)
+    group = scan.assign_groups([box])
+    keep = early_stop(group, scan.level, np.array([3])) & accept.ok(scan.blobs)
+    assert keep.sum() == 3 and scan.level[keep].max() < scan.level[group >= 0].max()
+
+
+def test_touching_markers_are_split_not_merged():
+    a, b = (60.0, 50.0), (68.5, 50.0)  # 8.5 px apart: two 4.5 px discs touch
+    img = disc_image([a, b])
+    box = Box(0, 0, 160, 120)
+    scan = RegionScan(img, [box], LOW, HIGH, np.zeros(img.shape[:2], np.uint8), Acceptance())
+    assert scan.n == 2  # one cluster (plus the background)
+    tracker = Tracker()
+    tracker.area = float(math.pi * 4.5**2)
+    tracker.groups = [np.array([0, 1])]
+    blobs, group, _ = tracker._split_merged(
+        scan, scan.assign_groups([box]), np.array([[59.0, 51.0], [69.0, 49.0]])
+    )
+    parts = blobs[group == 0][:, :2]
+    assert len(parts) == 2
+    assert np.abs(parts[np.argsort(parts[:, 0])] - np.array([a, b])).max() < 0.6
+
+
+def test_regions_never_overlap_and_keep_their_markers():
+    points = [np.array([[10.0, 10], [30, 12]]), np.array([[40.0, 11], [60, 10]])]
+    lo = np.array([[0, 0], [25, 0]])
+    hi = np.array([[45, 25], [70, 25]])
+    a, b = _separate(lo, hi, points)
+    assert a.x1 <= b.x0  # cut at the midline of the gap (30 .. 40)
+    assert a.x1 == 35
+    for box, pts in zip((a, b), points, strict=True):
+        assert all(box.x0 <= x < box.x1 and box.y0 <= y < box.y1 for x, y in pts)
+
+
+def test_assignment_is_one_to_one_and_gated():
+    pred = np.array([[10.0, 10], [20, 10], [100, 100]])
+    groups = np.array([0, 0, 1])
+    pts = np.array([[11.0, 10], [12, 10], [300, 300]])
+    match = _assign_all(pred, groups, pts, np.array([0, 0, 1]), [15.0, 15.0])
+    assert match.tolist() == [0, 1, -1]  # no two markers on one blob; the far blob is out of the gate
+    match = _assign_all(pred, groups, pts[:1], np.array([0]), [15.0, 15.0])
+    assert match.tolist() == [0, -1, -1]  # a marker with no blob is lost, never given its neighbour's
+
+
+def test_a_swapped_reference_pair_is_detected():
+    neutral = np.array([[300.0, 240], [200, 240], [280, 140], [220, 140]])
+    assert _same_turn(neutral + 3, neutral)
+    assert not _same_turn(neutral[[1, 0, 2, 3]], neutral)
+
+
+# --------------------------------------------------------------------------------------- 3-D, filters
+
+
+def test_structure_from_the_protocol_motion_recovers_depths():
+    a = SyntheticActor(PERFORMANCES["neutral"], seed=3)
+    n = round(3 * a.fps)
+    tracks = np.array([a.truth(i).markers for i in range(n)])
+    model, _ = estimate_structure(tracks, a.k, TEMPLATE_POINTS, still=round(a.fps))
+    true = a.head - a.head.mean(0)
+    got = model - model.mean(0)
+    assert np.abs(got - true).max() < 0.05  # cm; the template alone is off by up to ~1 cm
+    assert np.abs(TEMPLATE_POINTS - TEMPLATE_POINTS.mean(0) - true).max() > 0.4
+
+
+def test_gaussian_delay_and_one_euro_is_causal():
+    g = Gaussian(1.0)
+    assert g.delay == 3
+    out = []
+    for i in range(11):
+        out += g.push(i, [1.0 if i == 5 else 0.0])
+    out += g.flush()
+    values = [v[0] for _, v in out]
+    assert [i for i, _ in out] == list(range(11))
+    assert values[5] == pytest.approx(0.399, abs=1e-3) and values[4] == pytest.approx(values[6])
+    f = OneEuro(30.0)
+    first = [f.push(i, [0.0])[0][1][0] for i in range(5)]
+    step = [f.push(i, [10.0])[0][1][0] for i in range(5, 60)]
+    assert first == [0.0] * 5 and 0 < step[0] < 10 and step[-1] == pytest.approx(10, abs=0.05)
+
+
+# ----------------------------------------------------------------------------------------- sources
+
+
+def test_no_camera_says_so_and_suggests_the_actor():
+    with pytest.raises(FapError, match="no camera at webcam:9.*synthetic"):
+        open_source("webcam:9")
+    with pytest.raises(FapError, match="no such file"):
+        open_source("/nonexistent/video.mkv")
+
+
+def test_a_written_video_and_an_image_folder_read_back(tmp_path):
+    a = actor("synthetic:neutral")
+    video = tmp_path / "neutral.mkv"
+    assert a.write(str(video)) == a.frames
+    src = open_source(str(video))
+    frames = list(src)
+    assert len(frames) == a.frames and src.fps == pytest.approx(30)
+    first = a.render(0)[0]
+    assert np.array_equal(frames[0][1], first)  # FFV1 is lossless
+    truth = [json.loads(line) for line in (tmp_path / "neutral.truth.jsonl").read_text().splitlines()]
+    assert len(truth) > 1
+    folder = tmp_path / "images"
+    folder.mkdir()
+    for i in range(3):
+        cv2.imwrite(str(folder / f"{i:03d}.png"), a.render(i)[0])
+    assert [i for i, _ in open_source(str(folder))] == [0, 1, 2]
+    assert len(list(open_source(str(folder / "*.png")))) == 3
+
+
+# ---------------------------------------------------------------------------------------- end to end
+
+
+@pytest.mark.parametrize("name", ["translate", "speech"])
+def test_both_methods_are_within_20_fapu_without_rotation(name):
+    for method in ("3d", "homography"):
+        ev = evaluate(name, method)
+        assert ev.max_rotation < 1.0
+        assert ev.overall <= 20 and max(ev.rms.values()) <= 25, (method, ev.rms)
+        assert ev.wrong_markers == 0
+
+
+def test_3d_correction_within_20_fapu_at_15_degrees_and_beats_the_homography():
+    ev = evaluate("turn15", "3d")
+    assert ev.max_rotation >= 14.9 and ev.overall <= 20
+    assert max(ev.pose_rms) < 1.0
+    assert evaluate("turn15", "homography").overall > 3 * ev.overall
+
+
+def test_3d_correction_within_40_fapu_at_30_degrees():
+    ev = evaluate("turn30", "3d")
+    assert ev.max_rotation >= 29.9 and ev.overall <= 40 and ev.wrong_markers == 0
+
+
+def test_occlusion_lighting_noise_and_fast_motion():
+    ev = evaluate("hard", "3d")
+    assert ev.reacquire and max(ev.reacquire) <= 5  # every marker back within 5 frames of reappearing
+    assert ev.wrong_markers == 0  # no marker ever took another's place
+    assert ev.overall <= 20
+
+
+def test_the_tracker_needs_the_markers_at_the_start():
+    blank = np.zeros((480, 640, 3), np.uint8)
+    with pytest.raises(FapError, match="found 0 of the 14 markers"):
+        Tracker().track(blank, 0)
+
+
+def test_conformation_is_the_performers():
+    a = actor("synthetic:neutral")
+    tracker = Tracker(fps=a.fps)
+    for i in range(round(3 * a.fps) + 1):
+        tracker.track(a.render(i)[0], i)
+    conf = tracker.conformation
+    assert pytest.approx(a.fapu.MW0, rel=0.02) == conf.fapu.MW0
+    assert pytest.approx(a.fapu.MNS0, rel=0.02) == conf.fapu.MNS0
+    assert set(conf.points) >= {"8.3", "8.4", "5.3", "4.1"}
+
+
+def test_camera_matrix_default_focal():
+    k = camera_matrix(640, 480)
+    assert k[0, 0] == pytest.approx(704) and (k[0, 2], k[1, 2]) == (320, 240)

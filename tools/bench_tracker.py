@@ -1,0 +1,70 @@
+"""Benchmark of the tracker: speed on one core at 640x480, accuracy against the synthetic actor's
+ground truth (both head-motion corrections side by side), robustness to occlusion.
+
+    python tools/bench_tracker.py
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import cv2
+
+from tracker.evaluate import EXPRESSION_FAPS, evaluate
+from tracker.synthetic import actor
+from tracker.tracker import Tracker
+
+cv2.setNumThreads(1)  # one core, as the issue measures
+
+GROUPS = {
+    "translation, rotation < 1 deg": ("translate", "neutral", "speech", "joy", "surprise"),
+    "rotation up to 15 deg": ("turn15", "nod", "shake", "tilt"),
+    "rotation up to 30 deg": ("turn30",),
+    "hard (light, noise, blur, fast turn, occlusions)": ("hard",),
+}
+
+
+def speed(name: str = "turn15", repeat: int = 5) -> tuple[float, float]:
+    """Tracker frames/s after initialisation (frames rendered beforehand: no video decoding)."""
+    a = actor(f"synthetic:{name}")
+    frames = [a.render(i)[0] for i in range(a.frames)]
+    rates = []
+    for _ in range(repeat):
+        tracker = Tracker(fps=a.fps)
+        start = round(3 * a.fps)
+        for i in range(start):
+            tracker.track(frames[i], i)
+        t = time.perf_counter()
+        for i in range(start, a.frames):
+            tracker.track(frames[i], i)
+        rates.append((a.frames - start) / (time.perf_counter() - t))
+    return max(rates), statistics.median(rates)
+
+
+def main() -> int:
+    best, median = speed()
+    print(f"speed, 640x480, one core: {best:,.0f} frames/s best, {median:,.0f} median (turn15)")
+    best, median = speed("hard", 3)
+    print(f"speed on 'hard' (noise, blur): {best:,.0f} frames/s best, {median:,.0f} median")
+    print()
+    print("accuracy, RMS in FAPU over the expression FAPs (worst FAP in brackets); pose RMS pitch/yaw/roll deg")
+    for label, names in GROUPS.items():
+        print(f"  {label}:")
+        for name in names:
+            for method in ("3d", "homography"):
+                ev = evaluate(name, method)
+                worst = max(ev.rms, key=ev.rms.get)
+                pose = "/".join(f"{v:.2f}" for v in ev.pose_rms)
+                extra = f", reacquired within {max(ev.reacquire)} frames" if ev.reacquire else ""
+                print(
+                    f"    {name:<10} {method:<10} {ev.overall:7.1f}  (FAP {worst} {ev.rms[worst]:6.1f})"
+                    f"  pose {pose}  max rotation {ev.max_rotation:4.1f}  frames {ev.frames}"
+                    f"  wrong markers {ev.wrong_markers}{extra}"
+                )
+    print(f"\n(expression FAPs: {', '.join(map(str, EXPRESSION_FAPS))})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
