@@ -48,7 +48,7 @@ def main() -> int:
     best, median = speed("hard", 3)
     print(f"speed on 'hard' (noise, blur): {best:,.0f} frames/s best, {median:,.0f} median")
     print()
-    print("accuracy, RMS in FAPU over the expression FAPs (worst FAP in brackets); pose RMS pitch/yaw/roll deg")
+    print("accuracy: RMS in FAPU over the expression FAPs (worst FAP in brackets); pose RMS p/y/r, deg")
     for label, names in GROUPS.items():
         print(f"  {label}:")
         for name in names:
