@@ -50,7 +50,14 @@ class CaptureSource(Source):
     """A camera or a video file through OpenCV."""
 
     def __init__(self, target: int | str, name: str, live: bool, fps: float | None) -> None:
-        self.cap = cv2.VideoCapture(target)
+        # OpenCV logs its own warnings for a missing camera; the one line below says it better.
+        logging = cv2.utils.logging
+        level = logging.getLogLevel()
+        logging.setLogLevel(logging.LOG_LEVEL_ERROR)
+        try:
+            self.cap = cv2.VideoCapture(target)
+        finally:
+            logging.setLogLevel(level)
         self.name, self.live = name, live
         if not self.cap.isOpened():
             if live:
