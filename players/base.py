@@ -1,0 +1,69 @@
+"""What every player shares: built from a conformation, turns a FAP frame into an RGB image."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from fap.conformation import Conformation
+from fap.frame import Frame
+from fap.pose import rotation
+
+from .deform import displacements, head_rotation
+from .face import complete
+
+
+class Player(ABC):
+    """A face. ``render(frame)`` gives an RGB uint8 image of ``size`` (width, height)."""
+
+    name = ""
+
+    def __init__(self, conformation: Conformation | None = None, size: tuple[int, int] = (640, 480)) -> None:
+        self.conformation = complete(conformation)
+        self.fapu = self.conformation.fapu
+        self.size = size
+        self.ids = sorted(self.conformation.points, key=_point_key)
+        self.index = {k: i for i, k in enumerate(self.ids)}
+        self.neutral = np.array([self.conformation.points[k] for k in self.ids], float)
+        p = self.conformation.points
+        # Model units to pixels (orthographic, the face's left on the image's right): the face from
+        # chin to hair line fills 85 % of the height.
+        top, chin = p["11.1"][1], p["2.1"][1]
+        self.scale = 0.85 * size[1] / ((top - chin) * 1.25)
+        self.centre = np.array([size[0] / 2, size[1] / 2])
+        self.mid_y = (top + chin) / 2 + 0.1 * (top - chin)
+        self.pivot = p.get("7.1", np.array([0.0, chin + 0.5, p["2.1"][2] - 7.6]))
+
+    def points(self, frame: Frame, pose: bool = True) -> np.ndarray:
+        """Every feature point (rows in ``ids`` order), moved by the frame (model units)."""
+        pts = self.neutral.copy()
+        for k, d in displacements(frame, self.fapu).items():
+            i = self.index.get(k)
+            if i is not None:
+                pts[i] += d
+        if pose:
+            pts = self.posed(pts, frame)
+        return pts
+
+    def posed(self, pts: np.ndarray, frame: Frame) -> np.ndarray:
+        pitch, yaw, roll = head_rotation(frame)
+        if pitch or yaw or roll:
+            pts = (pts - self.pivot) @ rotation(pitch, yaw, roll).T + self.pivot
+        return pts
+
+    def to_pixels(self, pts: np.ndarray) -> np.ndarray:
+        x = self.centre[0] + self.scale * pts[..., 0]
+        y = self.centre[1] - self.scale * (pts[..., 1] - self.mid_y)
+        return np.stack([x, y], axis=-1)
+
+    @abstractmethod
+    def render(self, frame: Frame) -> np.ndarray: ...
+
+    def close(self) -> None:
+        """Free what the player holds (a render window)."""
+
+
+def _point_key(pid: str) -> tuple[int, int]:
+    group, _, n = pid.partition(".")
+    return int(group), int(n)

@@ -1,0 +1,142 @@
+"""The morph face (the seed's second face): a portrait warped by Beier-Neely morph lines.
+
+Each morph line joins two feature points; a FAP frame moves the points (:mod:`players.deform`, in the
+portrait's own FAPU), hence the lines. The warp is evaluated on the nodes of a grid only, inside the
+face's box: for a node X and each line, Beier-Neely's source point ``X'_i``; each line acts within an
+area of influence (radius ``reach x (0.6 length + 0.35 MW0)``) with a cosine taper ``s_i``, and a background
+weight ``w0`` (the weight a line has at its own radius) pulls toward no displacement:
+
+    D = sum(w_i s_i (X'_i - X)) / (w0 + sum(w_i s_i)),   w_i = (length_i^p / (a + dist_i))^b
+
+so the warp is continuous at every radius, follows a line exactly on it (a is tiny) and is the identity
+where no line reaches. Node displacements are interpolated bilinearly to every pixel and the portrait is
+resampled once (``cv2.remap``). Where the inner lips part, the mouth opening is filled dark (a warp can
+only stretch the closed lips).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from fap.frame import Frame
+
+from .base import Player
+from .portrait import Portrait, default_portrait
+
+MOUTH_IDS = ["2.4", "2.6", "2.2", "2.7", "2.5", "2.9", "2.3", "2.8"]
+
+
+class MorphPlayer(Player):
+    name = "morph"
+    #: Beier-Neely's parameters: a (times MW0), b, p.
+    A, B, P = 0.001, 1.5, 0.5
+    STEP = 8  # grid spacing, pixels
+
+    def __init__(self, conformation=None, size=(640, 480), portrait: Portrait | None = None) -> None:
+        self.portrait = portrait or default_portrait()
+        h, w = self.portrait.image.shape[:2]
+        # The player's face is the portrait's: its points (pixels, y up) and its FAPU. A stream's own
+        # conformation does not reshape the portrait: FAPs are relative to each face's FAPU.
+        super().__init__(self.portrait.conformation(), (w, h))
+        self.out_size = size
+        self.image = self.portrait.image
+        lines = self.portrait.lines
+        self.a_idx = np.array([self.index[a] for a, _ in lines])
+        self.b_idx = np.array([self.index[b] for _, b in lines])
+        src = self._lines(self.neutral)
+        self.src_p, self.src_q = src
+        length = np.linalg.norm(self.src_q - self.src_p, axis=1)
+        mw = self.fapu.MW0
+        self.radius = self.portrait.reach * (0.6 * length + 0.35 * mw)
+        self.a = self.A * mw
+        self.length_p = length**self.P
+        self.w0 = float(np.mean((self.length_p / (self.a + self.radius)) ** self.B))
+        # The grid covers the box of every line's area (nothing moves outside it), in whole cells.
+        lo = np.minimum(self.src_p, self.src_q).min(0) - self.radius.max()
+        hi = np.maximum(self.src_p, self.src_q).max(0) + self.radius.max()
+        x0, y0 = (np.maximum(np.floor(lo / self.STEP), 0) * self.STEP).astype(int)
+        x1 = int(min(w - 1, np.ceil(hi[0] / self.STEP) * self.STEP))
+        y1 = int(min(h - 1, np.ceil(hi[1] / self.STEP) * self.STEP))
+        self.box = (x0, y0, x1, y1)
+        gx = np.arange(x0, x1 + 1, self.STEP, dtype=float)
+        gy = np.arange(y0, y1 + 1, self.STEP, dtype=float)
+        self.nodes = np.stack(np.meshgrid(gx, gy), axis=-1)  # rows x cols x 2 (x, y pixels)
+        xs, ys = np.meshgrid(np.arange(x0, x1 + 1, dtype=np.float32), np.arange(y0, y1 + 1, dtype=np.float32))
+        self.base_map = np.stack([xs, ys], axis=-1)
+        self.mouth_rows = np.array([self.index[k] for k in MOUTH_IDS])
+        # Which nodes each line can reach: within its radius of the neutral line, plus room for the line
+        # to move (half MW0: a feature point moves that far for FAPs of about 500). Only those pairs are
+        # computed per frame.
+        flat = self.nodes.reshape(-1, 2)
+        near = _segment_distance(flat, self.src_p, self.src_q) < self.radius + 0.5 * mw
+        self.pair_node, self.pair_line = np.nonzero(near)
+        self.pair_x = flat[self.pair_node]
+        self.n_nodes = len(flat)
+
+    def _lines(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        px = self._px(pts)
+        return px[self.a_idx], px[self.b_idx]
+
+    @staticmethod
+    def _px(pts: np.ndarray) -> np.ndarray:
+        return np.stack([pts[:, 0], -pts[:, 1]], axis=1)  # model units are pixels with y up
+
+    def node_displacements(self, frame: Frame) -> np.ndarray:
+        """The warp at the grid nodes: where each destination node takes its colour from, minus itself."""
+        dst_p, dst_q = self._lines(self.points(frame))
+        return self._field(dst_p, dst_q).reshape(self.nodes.shape)
+
+    def _field(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Beier-Neely over the (node, line) pairs in reach, summed per node."""
+        i, x = self.pair_line, self.pair_x
+        pq = (q - p)[i]
+        len2 = pq[:, 0] ** 2 + pq[:, 1] ** 2
+        xp = x - p[i]
+        u = (xp[:, 0] * pq[:, 0] + xp[:, 1] * pq[:, 1]) / len2
+        v = (xp[:, 1] * pq[:, 0] - xp[:, 0] * pq[:, 1]) / np.sqrt(len2)  # along perp = (-dy, dx)
+        spq = (self.src_q - self.src_p)[i]
+        slen = np.sqrt(spq[:, 0] ** 2 + spq[:, 1] ** 2)
+        sp = self.src_p[i]
+        dx = sp[:, 0] + u * spq[:, 0] - v * spq[:, 1] / slen - x[:, 0]
+        dy = sp[:, 1] + u * spq[:, 1] + v * spq[:, 0] / slen - x[:, 1]
+        xq = x - q[i]
+        ends = np.minimum(np.hypot(xp[:, 0], xp[:, 1]), np.hypot(xq[:, 0], xq[:, 1]))
+        dist = np.where((u > 0) & (u < 1), np.abs(v), ends)
+        radius = self.radius[i]
+        ws = (self.length_p[i] / (self.a + dist)) ** self.B
+        ws *= np.where(dist < radius, 0.5 + 0.5 * np.cos(np.pi * np.minimum(dist / radius, 1.0)), 0.0)
+        n, node = self.n_nodes, self.pair_node
+        den = self.w0 + np.bincount(node, ws, n)
+        return np.stack([np.bincount(node, ws * dx, n) / den, np.bincount(node, ws * dy, n) / den], axis=1)
+
+    def render(self, frame: Frame) -> np.ndarray:
+        disp = self.node_displacements(frame).astype(np.float32)
+        x0, y0, x1, y1 = self.box
+        dense = cv2.resize(disp, (x1 - x0 + 1, y1 - y0 + 1), interpolation=cv2.INTER_LINEAR)
+        out = self.image.copy()
+        mapping = cv2.add(self.base_map, dense)
+        out[y0 : y1 + 1, x0 : x1 + 1] = cv2.remap(self.image, mapping, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        pts = self._px(self.points(frame))
+        mouth = pts[self.mouth_rows]
+        if np.linalg.norm(mouth[2] - mouth[6]) > 1.0:  # the inner lips 2.2 and 2.3 apart: an open mouth
+            cv2.fillPoly(out, [np.round(_smooth(mouth) * 16).astype(np.int32)], (60, 20, 25), cv2.LINE_AA, 4)
+        if self.out_size != (out.shape[1], out.shape[0]):
+            out = cv2.resize(out, self.out_size, interpolation=cv2.INTER_AREA)
+        return out
+
+
+def _segment_distance(x: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Distances (N x L) from points to segments."""
+    pq = q - p
+    t = np.clip(((x[:, None] - p[None]) * pq[None]).sum(2) / (pq**2).sum(1), 0, 1)
+    closest = p[None] + t[..., None] * pq[None]
+    return np.linalg.norm(x[:, None] - closest, axis=2)
+
+
+def _smooth(poly: np.ndarray, n: int = 4) -> np.ndarray:
+    """A closed polygon rounded by Chaikin's corner cutting."""
+    for _ in range(n // 2):
+        nxt = np.roll(poly, -1, axis=0)
+        poly = np.stack([0.75 * poly + 0.25 * nxt, 0.25 * poly + 0.75 * nxt], axis=1).reshape(-1, 2)
+    return poly
