@@ -16,15 +16,30 @@ from fap.frame import Frame
 
 from .base import Player
 
-SKIN, CHEEK, WHITE, IRIS, PUPIL = (235, 200, 170), (240, 170, 160), (250, 250, 250), (70, 110, 150), (20, 20, 25)
-LID_LINE, BROW, LIPS, MOUTH, NOSE, BACK = (120, 80, 60), (80, 55, 40), (200, 80, 90), (70, 20, 30), (190, 140, 120), (40, 60, 80)
+SKIN, CHEEK, WHITE, IRIS, PUPIL = (
+    (235, 200, 170),
+    (240, 170, 160),
+    (250, 250, 250),
+    (70, 110, 150),
+    (20, 20, 25),
+)
+LID_LINE, BROW, LIPS, MOUTH, NOSE, BACK = (
+    (120, 80, 60),
+    (80, 55, 40),
+    (200, 80, 90),
+    (70, 20, 30),
+    (190, 140, 120),
+    (40, 60, 80),
+)
 LAYERS = ("face", "cheeks", "eyes", "irises", "lids", "brows", "nose", "lips", "mouth")
 
 
 def _catmull_rom(k: int, n: int, closed: bool) -> np.ndarray:
     """Weights (samples x k) of a uniform Catmull-Rom spline through k points, n samples per segment."""
     t = np.linspace(0, 1, n, endpoint=False)[:, None]
-    basis = 0.5 * np.hstack([-t**3 + 2 * t**2 - t, 3 * t**3 - 5 * t**2 + 2, -3 * t**3 + 4 * t**2 + t, t**3 - t**2])
+    basis = 0.5 * np.hstack(
+        [-(t**3) + 2 * t**2 - t, 3 * t**3 - 5 * t**2 + 2, -3 * t**3 + 4 * t**2 + t, t**3 - t**2]
+    )
     segments = k if closed else k - 1
     w = np.zeros((segments * n + (0 if closed else 1), k))
     for s in range(segments):
@@ -50,7 +65,9 @@ class CartoonPlayer(Player):
         super().__init__(conformation, size)
         c = Contour
         self.contours = {
-            "face": c(["2.1", "2.12", "2.14", "10.2", "11.2", "11.1", "11.3", "10.1", "2.13", "2.11"], True, 8),
+            "face": c(
+                ["2.1", "2.12", "2.14", "10.2", "11.2", "11.1", "11.3", "10.1", "2.13", "2.11"], True, 8
+            ),
             "lips": c(["8.3", "8.5", "8.9", "8.1", "8.10", "8.6", "8.4", "8.8", "8.2", "8.7"], True, 6),
             "mouth": c(["2.4", "2.6", "2.2", "2.7", "2.5", "2.9", "2.3", "2.8"], True, 6),
             "brow_l": c(["4.1", "4.3", "4.5"], False, 8),
@@ -71,7 +88,12 @@ class CartoonPlayer(Player):
         self.order: list[str] = []  # the layers drawn, in order (tests check it)
         i = self.index
         # The outer eyelid points follow the lid centre (CharToon's dependent control points).
-        self._lid_follow = [(i["3.13"], i["3.1"], 0.75), (i["3.14"], i["3.2"], 0.75), (i["3.9"], i["3.3"], 0.75), (i["3.10"], i["3.4"], 0.75)]
+        self._lid_follow = [
+            (i["3.13"], i["3.1"], 0.75),
+            (i["3.14"], i["3.2"], 0.75),
+            (i["3.9"], i["3.3"], 0.75),
+            (i["3.10"], i["3.4"], 0.75),
+        ]
 
     def control_points(self, frame: Frame, pose: bool = True) -> np.ndarray:
         pts = self.points(frame, pose=False)
@@ -97,14 +119,33 @@ class CartoonPlayer(Player):
                 self.order.append(layer)
 
         def line(poly, colour, width, layer, closed=False):
-            cv2.polylines(img, [np.round(poly * 16).astype(np.int32)], closed, colour, max(1, int(width)), cv2.LINE_AA, 4)
+            cv2.polylines(
+                img,
+                [np.round(poly * 16).astype(np.int32)],
+                closed,
+                colour,
+                max(1, int(width)),
+                cv2.LINE_AA,
+                4,
+            )
             if not self.order or self.order[-1] != layer:
                 self.order.append(layer)
 
         fill(self._curve(px, "face"), SKIN, "face")
         for cheek in ("5.1", "5.2"):
             c = px[self.index[cheek]]
-            cv2.ellipse(img, (int(c[0] * 16), int(c[1] * 16)), (int(1.2 * s * 16), int(0.8 * s * 16)), 0, 0, 360, CHEEK, -1, cv2.LINE_AA, 4)
+            cv2.ellipse(
+                img,
+                (int(c[0] * 16), int(c[1] * 16)),
+                (int(1.2 * s * 16), int(0.8 * s * 16)),
+                0,
+                0,
+                360,
+                CHEEK,
+                -1,
+                cv2.LINE_AA,
+                4,
+            )
         self.order.append("cheeks")
         neutral_px = self.to_pixels(self.posed(self.neutral.copy(), frame))
         for side in ("l", "r"):
@@ -120,7 +161,9 @@ class CartoonPlayer(Player):
                 c[1] += eye_r * np.sin(v[pitch_i] * 1e-5)
             pupil = iris_r / 3 + (v[dilate_i] * self.fapu.unit("IRISD") * s / 2 if m[dilate_i] else 0)
             cv2.circle(img, (int(c[0] * 16), int(c[1] * 16)), int(iris_r * 16), IRIS, -1, cv2.LINE_AA, 4)
-            cv2.circle(img, (int(c[0] * 16), int(c[1] * 16)), int(max(pupil, 0.5) * 16), PUPIL, -1, cv2.LINE_AA, 4)
+            cv2.circle(
+                img, (int(c[0] * 16), int(c[1] * 16)), int(max(pupil, 0.5) * 16), PUPIL, -1, cv2.LINE_AA, 4
+            )
         self.order.append("irises")
         up = np.array([0, -1.2 * s])
         for side in ("l", "r"):

@@ -116,7 +116,9 @@ class MorphPlayer(Player):
         dense = cv2.resize(disp, (x1 - x0 + 1, y1 - y0 + 1), interpolation=cv2.INTER_LINEAR)
         out = self.image.copy()
         mapping = cv2.add(self.base_map, dense)
-        out[y0 : y1 + 1, x0 : x1 + 1] = cv2.remap(self.image, mapping, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        out[y0 : y1 + 1, x0 : x1 + 1] = cv2.remap(
+            self.image, mapping, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+        )
         pts = self._px(self.points(frame))
         mouth = pts[self.mouth_rows]
         if np.linalg.norm(mouth[2] - mouth[6]) > 1.0:  # the inner lips 2.2 and 2.3 apart: an open mouth

@@ -105,7 +105,9 @@ def make_default(size: tuple[int, int] = (640, 480)) -> Portrait:
     """The synthetic actor's neutral face without markers, its feature points projected."""
     from tracker.synthetic import PERFORMANCES, Pose, SyntheticActor
 
-    actor = SyntheticActor(PERFORMANCES["neutral"], width=size[0], height=size[1], depth_spread=0, face_spread=0)
+    actor = SyntheticActor(
+        PERFORMANCES["neutral"], width=size[0], height=size[1], depth_spread=0, face_spread=0
+    )
     truth = actor.truth(0)
     truth.visible[:] = False  # no markers on the portrait
     img = actor._background.copy()
@@ -139,16 +141,24 @@ def propose(image_bgr: np.ndarray) -> tuple[Portrait, str]:
         cascade = cv2.CascadeClassifier(cv2.data.haarcascades + "haarcascade_frontalface_default.xml")
         faces = cascade.detectMultiScale(gray, 1.1, 5, minSize=(60, 60))
         if len(faces) == 0:
-            raise FapError("no face found (neither the 14 markers nor a frontal face): mark the points by hand")
+            raise FapError(
+                "no face found (neither the 14 markers nor a frontal face): mark the points by hand"
+            )
         x, y, w, h = max(faces, key=lambda f: f[2] * f[3])
         # The detector's box runs about from the brows' top to the chin, across the cheeks.
         src = np.array([[base["5.4"][0], -base["4.3"][1] - 1.5], [base["5.3"][0], -base["2.1"][1]]])
         dst = np.array([[x + 0.1 * w, y + 0.05 * h], [x + 0.9 * w, y + h]], float)
         how = "from the face detector: check and edit them"
-    m, _ = cv2.estimateAffinePartial2D(src.astype(np.float32), dst.astype(np.float32)) if len(src) > 2 else (None, None)
+    m, _ = (
+        cv2.estimateAffinePartial2D(src.astype(np.float32), dst.astype(np.float32))
+        if len(src) > 2
+        else (None, None)
+    )
     if m is None:
         scale = (dst[1] - dst[0]) / np.where(np.abs(src[1] - src[0]) > 1e-9, src[1] - src[0], 1)
-        m = np.array([[scale[0], 0, dst[0, 0] - scale[0] * src[0, 0]], [0, scale[1], dst[0, 1] - scale[1] * src[0, 1]]])
+        m = np.array(
+            [[scale[0], 0, dst[0, 0] - scale[0] * src[0, 0]], [0, scale[1], dst[0, 1] - scale[1] * src[0, 1]]]
+        )
     points = {}
     for k, v in base.items():
         if k in ("7.1", "11.4", "10.1", "10.2"):

@@ -1,0 +1,241 @@
+"""The 3-D face mesh, made by the project's own code: a parametric, symmetric face (Parke-style).
+
+A height field over a grid that is denser around the mouth and the eyes, shaped by an ellipsoid plus
+nose, brow ridge, eye sockets, cheekbones, lips and chin. The mouth is a real opening: along the lip
+line between the inner corners every vertex exists twice, once for the upper lip and once for the lower,
+so the jaw and the lip muscles can part them. The eyes are holes with eyeballs (spheres) behind them and
+eyelids (spherical caps) in front. Feature points are vertices by construction, placed exactly at the
+default face's points (``players/face.py``). Vertex colours paint skin, lips and eyebrows, so they move
+with the skin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .face import default_points
+
+SKIN = np.array([225, 185, 160])
+LIP = np.array([185, 75, 80])
+BROW = np.array([80, 55, 40])
+MOUTH_INSIDE = np.array([60, 20, 25])
+EYE_WHITE = np.array([245, 245, 240])
+IRIS = np.array([70, 110, 150])
+PUPIL = np.array([15, 15, 20])
+
+MOUTH_Y = -4.0
+INNER_CORNER = 2.2  # |x| of the inner lip corners (2.4, 2.5)
+EYE_CENTRE = (3.1, 2.5)
+EYE_AXES = (1.15, 0.55)
+EYEBALL_RADIUS = 1.25
+LID_RADIUS = 1.35
+
+
+def _columns() -> np.ndarray:
+    base = np.concatenate(
+        [np.linspace(-7.5, 7.5, 23), 7.5 * np.sinh(np.linspace(-1.6, 1.6, 17)) / np.sinh(1.6)]
+    )
+    keys = [0.0, 0.55, 1.1, 1.25, 1.65, INNER_CORNER, 2.5, 2.9, 3.1, 3.5, 4.0, 4.5]
+    keys = keys + [-k for k in keys if k]
+    xs = list(keys)
+    for x in base:
+        if min(abs(x - k) for k in xs) > 0.28:
+            xs.append(float(x))
+    return np.array(sorted(xs))
+
+
+def _rows() -> np.ndarray:
+    keys = [-7.5, -6.8, -6.3, -5.0, -4.8, -4.4, MOUTH_Y, -3.6, -3.2, -3.0, -2.0, -1.5, -1.3, -0.6, 0.0]
+    keys += [1.95, 2.1, 2.5, 2.95, 3.05, 3.6, 3.95, 4.7, 6.5, 7.0, 8.0]
+    ys = list(keys)
+    for y in np.linspace(-8.5, 9.5, 30):
+        if min(abs(y - k) for k in ys) > 0.3:
+            ys.append(float(y))
+    return np.array(sorted(ys))
+
+
+def _depth(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The face's surface z(x, y) (cm, forward)."""
+    e = np.clip(1 - (x / 7.6) ** 2 - ((y - 1.0) / 10.2) ** 2, 0, None)
+    z = 9.0 * np.sqrt(e)
+
+    def bump(cx, cy, sx, sy, h):
+        return h * np.exp(-(((x - cx) / sx) ** 2) - ((y - cy) / sy) ** 2)
+
+    z = z + bump(0, -0.6, 0.75, 0.9, 1.9) + bump(0, 1.2, 0.45, 1.6, 0.9)  # nose tip and bridge
+    z = z + bump(0, 3.9, 4.2, 0.45, 0.35)  # brow ridge
+    z = z - bump(3.1, 2.5, 1.3, 0.8, 0.7) - bump(-3.1, 2.5, 1.3, 0.8, 0.7)  # eye sockets
+    z = z + bump(4.0, 0.0, 1.2, 0.8, 0.2) + bump(-4.0, 0.0, 1.2, 0.8, 0.2)  # cheekbones
+    z = z + bump(0, MOUTH_Y, 2.4, 1.0, 0.75)  # lips
+    z = z + bump(0, -6.5, 1.6, 0.8, 0.35)  # chin
+    return z
+
+
+@dataclass
+class FaceMesh:
+    points: np.ndarray  # V x 3
+    faces: np.ndarray  # F x 3 (vertex indices)
+    colours: np.ndarray  # V x 3 uint8
+    feature: dict[str, int]  # feature point -> vertex
+    upper_lip: np.ndarray  # vertices of the upper lip's lip-line copies
+    lower_lip: np.ndarray  # and the lower's
+    eyes: dict[str, dict] = field(default_factory=dict)  # "l" / "r": eyeball and lid geometry
+
+
+def build_face() -> FaceMesh:
+    xs, ys = _columns(), _rows()
+    gx, gy = np.meshgrid(xs, ys)
+    inside = (gx / 7.4) ** 2 + ((gy - 1.0) / 9.6) ** 2 <= 1.0
+    index = -np.ones(gx.shape, int)
+    pts = []
+    for r, c in zip(*np.nonzero(inside), strict=True):
+        index[r, c] = len(pts)
+        pts.append((gx[r, c], gy[r, c]))
+    mouth_row = int(np.flatnonzero(np.isclose(ys, MOUTH_Y))[0])
+    # The lip line's vertices between the inner corners, doubled: the lower lip's copies.
+    lower = index.copy()
+    upper_ids, lower_ids = [], []
+    for c in np.flatnonzero(np.abs(xs) < INNER_CORNER - 1e-9):
+        if index[mouth_row, c] >= 0:
+            upper_ids.append(index[mouth_row, c])
+            lower[mouth_row, c] = len(pts)
+            lower_ids.append(len(pts))
+            pts.append((gx[mouth_row, c], gy[mouth_row, c]))
+    pts = np.array(pts, float)
+    # The grid's edge, staircased by the ellipse cut, is pushed out onto the ellipse itself.
+    edge = np.zeros(index.shape, bool)
+    for r, c in zip(*np.nonzero(inside), strict=True):
+        around = index[max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2]
+        edge[r, c] = (around < 0).any() or r in (0, len(ys) - 1) or c in (0, len(xs) - 1)
+    for r, c in zip(*np.nonzero(edge), strict=True):
+        k = index[r, c]
+        x, y = pts[k]
+        t = 1.0 / np.sqrt((x / 7.4) ** 2 + ((y - 1.0) / 9.6) ** 2)
+        pts[k] = (x * t, 1.0 + (y - 1.0) * t)
+    faces = []
+    for r in range(len(ys) - 1):
+        grid = lower if r < mouth_row else index  # rows below the lip line use the lower copies
+        for c in range(len(xs) - 1):
+            a, b = grid[r, c], grid[r, c + 1]  # on the lip line itself (r == mouth_row): the upper lip
+            top = lower if r + 1 == mouth_row else index  # the row below the lip line meets the lower lip
+            d, e = top[r + 1, c], top[r + 1, c + 1]
+            quad = (a, b, e, d)
+            if min(quad) < 0:
+                continue
+            cx, cy = pts[list(quad)].mean(0)
+            if _in_eye(cx, cy):
+                continue
+            faces.append((a, b, e))
+            faces.append((a, e, d))
+    faces = np.array(faces)
+    z = _depth(pts[:, 0], pts[:, 1])
+    points = np.column_stack([pts, z])
+    colours = np.tile(SKIN, (len(points), 1))
+    lips = (points[:, 0] / 2.6) ** 2 + ((points[:, 1] - MOUTH_Y) / 1.05) ** 2 < 1
+    colours[lips] = LIP
+    # Eyebrows: a band along the brow curve through 4.1, 4.3, 4.5 (and mirrored).
+    fp = default_points()
+    bx = np.array([fp["4.1"][0], fp["4.3"][0], fp["4.5"][0]])
+    by = np.array([fp["4.1"][1], fp["4.3"][1], fp["4.5"][1]])
+    ax = np.abs(points[:, 0])
+    curve = np.interp(ax, bx, by)
+    brows = (ax > bx[0] - 0.3) & (ax < bx[-1] + 0.3) & (np.abs(points[:, 1] - curve) < 0.22)
+    colours[brows] = BROW
+    # Feature points: the nearest vertex, moved exactly onto the point's (x, y); z from the surface.
+    feature = {}
+    for pid in ("2.1", "2.10", "2.11", "2.12", "4.1", "4.2", "4.3", "4.4", "4.5", "4.6", "5.1", "5.2", "5.3", "5.4",
+                "8.1", "8.2", "8.3", "8.4", "8.5", "8.6", "8.7", "8.8", "9.15", "9.3", "9.1", "9.2", "11.1",
+                "2.4", "2.5", "2.6", "2.7", "2.8", "2.9", "2.13", "2.14", "3.7", "3.8", "3.11", "3.12"):  # fmt: skip
+        target = fp[pid][:2]
+        pool = np.arange(len(points))
+        if pid in ("2.6", "2.7"):
+            pool = np.array(upper_ids)
+        elif pid in ("2.8", "2.9"):
+            pool = np.array(lower_ids)
+        k = pool[np.argmin(((points[pool, :2] - target) ** 2).sum(1))]
+        points[k, :2] = target
+        points[k, 2] = _depth(points[k : k + 1, 0], points[k : k + 1, 1])[0]
+        feature[pid] = int(k)
+    mid_upper = upper_ids[int(np.argmin(np.abs(points[upper_ids, 0])))]
+    mid_lower = lower_ids[int(np.argmin(np.abs(points[lower_ids, 0])))]
+    feature["2.2"], feature["2.3"] = int(mid_upper), int(mid_lower)
+    mesh = FaceMesh(
+        points, faces, colours.astype(np.uint8), feature, np.array(upper_ids), np.array(lower_ids)
+    )
+    for side, sign in (("l", 1.0), ("r", -1.0)):
+        mesh.eyes[side] = _eye(sign, points)
+    return mesh
+
+
+def _in_eye(x: float, y: float) -> bool:
+    cx, cy = EYE_CENTRE
+    ax, ay = EYE_AXES
+    return ((abs(x) - cx) / ax) ** 2 + ((y - cy) / ay) ** 2 < 1.0
+
+
+def _eye(sign: float, face: np.ndarray) -> dict:
+    """An eyeball (sphere, iris and pupil painted on its front) behind an eye hole, and lid parameters."""
+    cx, cy = sign * EYE_CENTRE[0], EYE_CENTRE[1]
+    front = float(_depth(np.array([cx]), np.array([cy + EYE_AXES[1]]))[0])
+    centre = np.array([cx, cy, front - EYEBALL_RADIUS + 0.15])
+    theta, phi = np.meshgrid(np.linspace(0, np.pi, 13), np.linspace(0, 2 * np.pi, 17)[:-1], indexing="ij")
+    unit = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], -1).reshape(
+        -1, 3
+    )
+    verts = centre + EYEBALL_RADIUS * unit
+    n_phi = 16
+    faces = []
+    for i in range(12):
+        for j in range(n_phi):
+            a, b = i * n_phi + j, i * n_phi + (j + 1) % n_phi
+            c, d = (i + 1) * n_phi + j, (i + 1) * n_phi + (j + 1) % n_phi
+            faces += [(a, c, d), (a, d, b)]
+    angle = np.degrees(np.arccos(np.clip(unit[:, 2], -1, 1)))  # from the eye's forward axis
+    colours = np.tile(EYE_WHITE, (len(verts), 1))
+    colours[angle < 28] = IRIS
+    colours[angle < 11] = PUPIL
+    return {
+        "centre": centre,
+        "unit": unit,
+        "points": verts,
+        "faces": np.array(faces),
+        "colours": colours.astype(np.uint8),
+    }
+
+
+def lid_patch(
+    centre: np.ndarray, edge_y: float, upper: bool, n: int = 9, m: int = 13
+) -> tuple[np.ndarray, np.ndarray]:
+    """An eyelid: part of a sphere of radius LID_RADIUS around the eyeball, from its far edge to a lid
+    edge at height ``edge_y`` (the lid's middle vertex, row 0 / column m // 2, sits exactly there)."""
+    r = LID_RADIUS
+    s = np.clip((edge_y - centre[1]) / r, -0.999, 0.999)
+    edge = np.arcsin(s)  # elevation of the lid edge
+    far = np.radians(75) if upper else -np.radians(75)
+    el = np.linspace(edge, far, n)[:, None]
+    az = np.linspace(-np.radians(70), np.radians(70), m)[None, :]
+    x = centre[0] + r * np.cos(el) * np.sin(az)
+    y = centre[1] + r * np.sin(el) + 0 * az
+    z = centre[2] + r * np.cos(el) * np.cos(az)
+    pts = np.stack([x, y, z], -1).reshape(-1, 3)
+    faces = []
+    for i in range(n - 1):
+        for j in range(m - 1):
+            a, b, c, d = i * m + j, i * m + j + 1, (i + 1) * m + j, (i + 1) * m + j + 1
+            faces += [(a, b, d), (a, d, c)]
+    return pts, np.array(faces)
+
+
+def mouth_inside() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A dark surface behind the lips, seen when the mouth opens (its lower part follows the jaw)."""
+    x, y = np.meshgrid(np.linspace(-2.5, 2.5, 7), np.linspace(MOUTH_Y - 1.2, MOUTH_Y + 0.6, 5))
+    z = _depth(x, y) - 1.0
+    pts = np.stack([x, y, z], -1).reshape(-1, 3)
+    faces = []
+    for i in range(4):
+        for j in range(6):
+            a, b, c, d = i * 7 + j, i * 7 + j + 1, (i + 1) * 7 + j, (i + 1) * 7 + j + 1
+            faces += [(a, b, d), (a, d, c)]
+    return pts, np.array(faces), np.tile(MOUTH_INSIDE, (len(pts), 1)).astype(np.uint8)

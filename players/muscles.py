@@ -1,0 +1,154 @@
+"""Waters' muscles (SIGGRAPH 1987), in the paper's form, and the inverse mapping from FAPs to them.
+
+Linear muscle, origin V1, insertion V2: a vertex p with ``D = |p - V1|`` and ``mu`` the angle between
+``V2 - V1`` and ``p - V1`` is pulled toward V1 by ``K A R`` when ``mu < Omega`` and ``D < Rf``:
+``A = cos(mu / Omega * pi / 2)``, ``R = cos((1 - D / Rs) pi / 2)`` for ``D < Rs``, else
+``cos((D - Rs) / (Rf - Rs) pi / 2)``. Sphincter (centre c, semi-axes lx, ly): a vertex inside the ellipse
+is drawn toward c by ``K f``, ``f = 1 - sqrt(dx^2 / lx^2 + dy^2 / ly^2)``. Displacements are computed
+from the given (neutral or jaw-moved) positions and summed over muscles, so contractions superpose; the
+origins and insertions are tied to vertices (the caller passes their current places).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class Linear:
+    """``rs`` and ``rf`` are given as multiples of the muscle's length |V2 - V1|: the radial factor
+    peaks at ``rs`` (1: at the insertion, so K is the insertion's own displacement)."""
+
+    name: str
+    origin: np.ndarray
+    insertion: np.ndarray
+    rs: float
+    rf: float
+    omega: float  # the zone's half angle, radians
+
+    def field(
+        self, points: np.ndarray, origin: np.ndarray | None = None, insertion: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Displacement of each point for a contraction K = 1."""
+        v1 = self.origin if origin is None else origin
+        v2 = self.insertion if insertion is None else insertion
+        length = float(np.linalg.norm(self.insertion - self.origin))
+        rs, rf = self.rs * length, self.rf * length
+        d_vec = points - v1
+        dist = np.linalg.norm(d_vec, axis=-1)
+        axis = (v2 - v1) / np.linalg.norm(v2 - v1)
+        cos_mu = np.divide(d_vec @ axis, dist, out=np.zeros_like(dist), where=dist > 0)
+        mu = np.arccos(np.clip(cos_mu, -1, 1))
+        a = np.where(mu < self.omega, np.cos(mu / self.omega * np.pi / 2), 0.0)
+        r = np.where(
+            dist < rs,
+            np.cos((1 - dist / rs) * np.pi / 2),
+            np.where(dist <= rf, np.cos((dist - rs) / (rf - rs) * np.pi / 2), 0.0),
+        )
+        unit = np.divide(d_vec, dist[:, None], out=np.zeros_like(d_vec), where=dist[:, None] > 0)
+        return -(a * r)[:, None] * unit
+
+
+@dataclass
+class Sphincter:
+    name: str
+    centre: np.ndarray
+    lx: float
+    ly: float
+
+    def field(self, points: np.ndarray, centre: np.ndarray | None = None, insertion=None) -> np.ndarray:
+        c = self.centre if centre is None else centre
+        d = points - c
+        f = 1 - np.sqrt((d[:, 0] / self.lx) ** 2 + (d[:, 1] / self.ly) ** 2)
+        f = np.clip(f, 0, None)
+        pull = -d.copy()
+        pull[:, 2] = 0  # drawn toward the centre within the face's plane
+        return f[:, None] * pull
+
+
+def face_muscles(fp: dict[str, np.ndarray], ens: float) -> dict[str, list]:
+    """The muscles of a face, defined from its feature points (so they transfer between meshes), in the
+    order the inverse mapping solves them: the mouth's, then the brows'."""
+    mouth, brows = [], []
+    for side, s, corner, upper, lower, cheekbone, chin in (
+        ("l", 1, "8.3", "8.5", "8.7", "5.3", "2.11"),
+        ("r", -1, "8.4", "8.6", "8.8", "5.4", "2.12"),
+    ):
+        out = np.array([s, 0, 0])
+        v = fp[corner]
+        nostril = fp["9.1" if s > 0 else "9.2"]
+        mouth += [
+            Linear(
+                f"zygomatic_major_{side}",
+                fp[cheekbone] + 1.6 * out + [0, 1.0, -1.0],
+                v,
+                1.0,
+                1.5,
+                np.radians(40),
+            ),
+            Linear(
+                f"angular_depressor_{side}",
+                fp[chin] + 0.9 * out + [0, -0.9, -0.5],
+                v,
+                1.0,
+                1.6,
+                np.radians(40),
+            ),
+            Linear(f"risorius_{side}", v + 3.2 * out + [0, -0.2, -1.8], v, 1.0, 1.5, np.radians(35)),
+            Linear(
+                f"levator_labii_{side}",
+                nostril + 0.6 * out + [0, 1.3, -0.4],
+                fp[upper],
+                1.0,
+                1.6,
+                np.radians(35),
+            ),
+            Linear(
+                f"depressor_labii_{side}",
+                fp[lower] + 0.3 * out + [0, -2.0, -0.6],
+                fp[lower],
+                1.0,
+                1.6,
+                np.radians(35),
+            ),
+        ]
+        brow_points = ("4.1", "4.3", "4.5") if s > 0 else ("4.2", "4.4", "4.6")
+        for point, label in zip(brow_points, ("inner", "major", "outer"), strict=True):
+            b = fp[point]
+            brows.append(
+                Linear(f"frontalis_{label}_{side}", b + [0, 0.6 * ens, -0.3], b, 1.0, 1.7, np.radians(50))
+            )
+        inner = fp[brow_points[0]]
+        brows.append(
+            Linear(
+                f"corrugator_{side}",
+                inner + [-0.9 * s, -0.4, -0.3],
+                fp[brow_points[1]],
+                1.0,
+                1.5,
+                np.radians(40),
+            )
+        )
+    centre = (fp["8.1"] + fp["8.2"]) / 2
+    mouth.append(Sphincter("orbicularis_oris", centre, 2.9, 1.4))
+    return {"mouth": mouth, "brows": brows}
+
+
+def solve_contractions(jacobian: np.ndarray, residual: np.ndarray, damping: float = 1e-3) -> np.ndarray:
+    """Least-squares contractions (non-negative: a muscle only pulls) reproducing the residual
+    displacements; a small damping keeps unreachable parts from blowing up."""
+    m = jacobian.shape[1]
+    active = np.ones(m, bool)
+    c = np.zeros(m)
+    for _ in range(m):
+        j = jacobian[:, active]
+        a = j.T @ j + damping * np.eye(j.shape[1])
+        sol = np.linalg.solve(a, j.T @ residual) if j.shape[1] else np.zeros(0)
+        c[:] = 0
+        c[active] = sol
+        if (sol >= 0).all():
+            break
+        active[np.flatnonzero(active)[sol < 0]] = False
+    return c

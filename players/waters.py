@@ -1,0 +1,304 @@
+"""The Waters face (the seed's third face): a 3-D mesh moved by a jaw and Waters' muscles, rendered with
+pyvista off-screen.
+
+Per frame, as the seed does it:
+1. the jaw: a rotation about the axis through the jaw joints, weighted over the lower face (1 at the chin
+   and the lower lip, fading across the cheeks and the mouth corners); the angle drops feature point 2.1
+   by exactly ``open_jaw x MNS0 / 1024``;
+2. the mouth: the displacements the FAPs ask of the lip feature points (beyond what the jaw did) are
+   matched by the mouth muscles' contractions, solved by least squares on the muscle vectors projected
+   to 2-D (:func:`players.muscles.solve_contractions`), with the muscles embedded in the jaw-moved mesh;
+3. the eyebrows the same way with the brow muscles;
+4. eyelids (FAPs 19-22: the upper lid's edge at 3.1, exactly), eyeballs (23-26), then the head pose
+   (48-50) orients everything.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from fap.conformation import Conformation
+from fap.errors import FapError
+from fap.frame import Frame
+from fap.pose import rotation
+
+from .base import Player
+from .deform import displacements, head_rotation
+from .mesh import EYE_AXES, EYEBALL_RADIUS, FaceMesh, build_face, lid_patch, mouth_inside
+from .muscles import face_muscles, solve_contractions
+
+MOUTH_POINTS = (
+    "8.1",
+    "8.2",
+    "8.3",
+    "8.4",
+    "8.5",
+    "8.6",
+    "8.7",
+    "8.8",
+    "2.2",
+    "2.3",
+    "2.4",
+    "2.5",
+    "2.6",
+    "2.7",
+    "2.8",
+    "2.9",
+)
+BROW_POINTS = ("4.1", "4.2", "4.3", "4.4", "4.5", "4.6")
+JAW_JOINT = np.array([0.0, -1.5, -1.5])  # the axis through both jaw joints runs along x through here
+BACKGROUND = (40, 60, 80)
+
+
+def _smooth(t: np.ndarray) -> np.ndarray:
+    t = np.clip(t, 0, 1)
+    return t * t * (3 - 2 * t)
+
+
+class WatersPlayer(Player):
+    name = "waters"
+
+    def __init__(self, conformation=None, size=(640, 480), mesh: FaceMesh | None = None) -> None:
+        self.mesh = mesh or build_face()
+        m = self.mesh
+        fp = {k: m.points[v].copy() for k, v in m.feature.items()}
+        for side, (top, bottom, pupil) in (("l", ("3.1", "3.3", "3.5")), ("r", ("3.2", "3.4", "3.6"))):
+            c = m.eyes[side]["centre"]
+            front = c[2] + EYEBALL_RADIUS
+            fp[top] = np.array([c[0], c[1] + EYE_AXES[1], front])
+            fp[bottom] = np.array([c[0], c[1] - EYE_AXES[1], front])
+            fp[pupil] = np.array([c[0], c[1], front])
+        fp["7.1"] = np.array([0.0, -7.0, 1.0])
+        # The face is its own: the FAPU come from the mesh's feature points (a stream's FDP does not
+        # reshape the mesh; FAPs are relative to each face's units).
+        super().__init__(Conformation.from_points(fp, name="waters face"), size)
+        self.fp = fp
+        self.muscles = face_muscles(fp, self.fapu.ENS0)
+        # Muscle ends tied to vertices: the nearest vertex, with the offset to it.
+        self._ties = {}
+        for group in self.muscles.values():
+            for mu in group:
+                ends = [mu.centre] if hasattr(mu, "centre") else [mu.origin, mu.insertion]
+                tie = []
+                for p in ends:
+                    v = int(np.argmin(((m.points - p) ** 2).sum(1)))
+                    tie.append((v, p - m.points[v]))
+                self._ties[mu.name] = tie
+        self.jaw_weight = self._jaw_weights()
+        self._rows = {
+            name: np.array([m.feature[k] for k in pts])
+            for name, pts in (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS))
+        }
+        self._scene = None
+        self._inside_moved = False
+        self._lid_at: dict[str, float] = {}
+        self._jacobians: dict[str, np.ndarray] = {}  # muscle vectors at the feature points, when fixed
+        self._jaw_now = False
+        self.contractions: dict[str, float] = {}
+
+    def _jaw_weights(self) -> np.ndarray:
+        m = self.mesh
+        x, y = np.abs(m.points[:, 0]), m.points[:, 1]
+        below = _smooth((-3.4 - y) / 0.6)  # 0 above the mouth, 1 from the lip line down
+        below[m.lower_lip] = 1.0
+        below[m.upper_lip] = 0.0
+        across = 1 - _smooth((x - 2.6) / 3.6)  # fading across the cheeks from the mouth corners
+        low = _smooth((-5.2 - y) / 2.0)  # the jaw line itself moves with the jaw
+        w = below * np.maximum(across, low)
+        corners = [m.feature[k] for k in ("2.4", "2.5", "8.3", "8.4")]
+        w[corners] = 0.5  # the corners stay half way, as the players' face model has it
+        return w
+
+    # ------------------------------------------------------------------------------ deformation
+
+    def jaw_angle(self, frame: Frame) -> float:
+        """The rotation (radians) that lowers 2.1 by exactly open_jaw x MNS0 / 1024."""
+        if not frame.mask[2] or not frame.values[2]:
+            return 0.0
+        drop = frame.values[2] * self.fapu.MNS0 / 1024
+        rel = self.mesh.points[self.mesh.feature["2.1"]] - JAW_JOINT
+        rho, delta = np.hypot(rel[1], rel[2]), np.arctan2(rel[2], rel[1])
+        return float(np.arccos(np.clip((rel[1] - drop) / rho, -1, 1)) - delta)
+
+    def _rotate_jaw(self, pts: np.ndarray, angle: float) -> np.ndarray:
+        return _rotate_about(pts, JAW_JOINT, self.jaw_weight * angle) if angle else pts.copy()
+
+    def deform(self, frame: Frame) -> np.ndarray:
+        """The face mesh's vertices for a frame (head pose not applied)."""
+        angle = self.jaw_angle(frame)
+        self._jaw_now = bool(angle)
+        pts = self._rotate_jaw(self.mesh.points, angle)
+        # What the FAPs ask beyond the jaw (the jaw's followers are moved by the rotation itself).
+        rest = Frame(frame.values.copy(), frame.mask.copy())
+        rest.mask[[2, 13, 14]] = False
+        wanted = displacements(rest, self.fapu)
+        self.contractions = {}
+        for group, names in (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS)):
+            residual = np.concatenate([wanted.get(k, np.zeros(3))[:2] for k in names])
+            if not residual.any():
+                continue
+            muscles = self.muscles[group]
+            rows = self._rows[group]
+            ends = [self._ends(mu, pts) for mu in muscles]
+            jac = self._jacobians.get(group)
+            if jac is None or group == "mouth" and self._jaw_now:
+                jac = np.column_stack(
+                    [mu.field(pts[rows], *e)[:, :2].ravel() for mu, e in zip(muscles, ends, strict=True)]
+                )
+                if not (
+                    group == "mouth" and self._jaw_now
+                ):  # the brows and a closed jaw: the same every frame
+                    self._jacobians[group] = jac
+            c = solve_contractions(jac, residual)
+            for mu, e, k in zip(muscles, ends, c, strict=True):
+                if k > 1e-9:
+                    pts = pts + k * mu.field(pts, *e)
+                    self.contractions[mu.name] = float(k)
+        return pts
+
+    def _ends(self, mu, pts: np.ndarray) -> list[np.ndarray]:
+        return [pts[v] + off for v, off in self._ties[mu.name]]
+
+    def eyelids(self, frame: Frame) -> dict[str, float]:
+        """Heights of the lid edges: 3.1 / 3.2 (upper), 3.3 / 3.4 (lower), moved by FAPs 19-22."""
+        d = displacements(frame, self.fapu)
+        return {k: float(self.fp[k][1] + (d[k][1] if k in d else 0.0)) for k in ("3.1", "3.2", "3.3", "3.4")}
+
+    # ------------------------------------------------------------------------------ rendering
+
+    def _build_scene(self):
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")  # no X attempt
+        try:
+            import pyvista as pv
+        except ImportError as err:
+            raise FapError(f"the waters player needs pyvista ({err}): pip install pyvista") from None
+        from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
+
+        pv.global_theme.multi_samples = 0
+        pl = pv.Plotter(off_screen=True, window_size=self.size, lighting="none")
+        pl.set_background([c / 255 for c in BACKGROUND])
+        # One light, not pyvista's five-light kit: software OpenGL pays for every light at every pixel.
+        pl.add_light(pv.Light(position=(15, 25, 80), focal_point=(0, 0, 5), light_type="scene light"))
+        m = self.mesh
+
+        def add(points, faces, colours, smooth=True, specular=0.1):
+            mesh = pv.PolyData(points.copy(), np.hstack([np.full((len(faces), 1), 3), faces]).ravel())
+            mesh.point_data["rgb"] = colours
+            if smooth:  # normals of our own, recomputed per frame: cheaper than a VTK normals filter
+                mesh.point_data["Normals"] = vertex_normals(points, faces)
+                mesh.point_data.active_normals_name = "Normals"
+            actor = pl.add_mesh(mesh, scalars="rgb", rgb=True, specular=specular)
+            if smooth:
+                actor.prop.interpolation = "gouraud"
+            return mesh, actor
+
+        face, face_actor = add(m.points, m.faces, m.colours, specular=0.0)
+        eyes = {}
+        for side, eye in m.eyes.items():
+            _, ball = add(eye["points"], eye["faces"], eye["colours"], specular=0.3)
+            lids = []
+            for upper in (True, False):
+                edge = eye["centre"][1] + (EYE_AXES[1] if upper else -EYE_AXES[1])
+                lp, lf = lid_patch(eye["centre"], edge, upper)
+                lids.append(add(lp, lf, np.tile(np.array([215, 175, 150], np.uint8), (len(lp), 1)))[0])
+            eyes[side] = (ball, lids, lf)
+        ip, if_, ic = mouth_inside()
+        inside, inside_actor = add(ip, if_, ic, smooth=False)
+        cam = pl.camera
+        cam.position = (0.0, 0.3, 80.0)
+        cam.focal_point = (0.0, 0.3, 5.0)
+        cam.up = (0.0, 1.0, 0.0)
+        cam.view_angle = 15.5
+        pl.render()
+        self._inside_points = ip
+        self._inside_weight = _smooth((-3.6 - ip[:, 1]) / 0.8)
+        self._scene = {
+            "plotter": pl,
+            "face": face,
+            "inside": inside,
+            "eyes": eyes,
+            "actors": list(pl.renderer.actors.values()),
+            "pixels": vtkUnsignedCharArray(),
+        }
+
+    def render(self, frame: Frame) -> np.ndarray:
+        if self._scene is None:
+            self._build_scene()
+        sc = self._scene
+        pts = self.deform(frame)
+        _update(sc["face"], pts, vertex_normals(pts, self.mesh.faces))
+        angle = self.jaw_angle(frame)
+        if angle or self._inside_moved:
+            _update(sc["inside"], _rotate_about(self._inside_points, JAW_JOINT, self._inside_weight * angle))
+            self._inside_moved = bool(angle)
+        head = np.eye(4)
+        pitch, yaw, roll = head_rotation(frame)
+        if pitch or yaw or roll:
+            r = rotation(pitch, yaw, roll)
+            head[:3, :3] = r
+            head[:3, 3] = self.pivot - r @ self.pivot
+        lids = self.eyelids(frame)
+        v, mk = frame.values, frame.mask
+        for side, (ball, (upper, lower), lid_faces) in sc["eyes"].items():
+            eye = self.mesh.eyes[side]
+            yaw_i, pitch_i = (22, 24) if side == "l" else (23, 25)
+            r = rotation(
+                v[pitch_i] * 1e-5 if mk[pitch_i] else 0.0, v[yaw_i] * 1e-5 if mk[yaw_i] else 0.0, 0.0
+            )
+            spin = np.eye(4)
+            spin[:3, :3] = r
+            spin[:3, 3] = eye["centre"] - r @ eye["centre"]
+            ball.user_matrix = head @ spin  # an eyeball turns about its centre
+            top, bottom = ("3.1", "3.3") if side == "l" else ("3.2", "3.4")
+            for lid, key, is_upper in ((upper, top, True), (lower, bottom, False)):
+                if self._lid_at.get(key) != lids[key]:  # rebuilt only when the lid moves
+                    self._lid_at[key] = lids[key]
+                    lp = lid_patch(eye["centre"], lids[key], is_upper)[0]
+                    _update(lid, lp, vertex_normals(lp, lid_faces))
+        balls = {id(b) for b, _, _ in sc["eyes"].values()}
+        for actor in sc["actors"]:
+            if id(actor) not in balls:
+                actor.user_matrix = head
+        pl = sc["plotter"]
+        pl.ren_win.Render()
+        w, h = self.size
+        pixels = sc["pixels"]
+        pl.ren_win.GetPixelData(0, 0, w - 1, h - 1, 0, pixels, 0)
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+
+        return vtk_to_numpy(pixels).reshape(h, w, 3)[::-1].copy()
+
+    def close(self) -> None:
+        if self._scene is not None:
+            self._scene["plotter"].close()
+            self._scene = None
+
+
+def _update(mesh, points: np.ndarray, normals: np.ndarray | None = None) -> None:
+    """New points (and normals) written into a mesh's own arrays: no new VTK arrays per frame."""
+    mesh.points[:] = points
+    mesh.GetPoints().Modified()
+    if normals is not None:
+        mesh.point_data["Normals"][:] = normals
+        mesh.GetPointData().GetNormals().Modified()
+
+
+def vertex_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals."""
+    fn = np.cross(points[faces[:, 1]] - points[faces[:, 0]], points[faces[:, 2]] - points[faces[:, 0]])
+    n = np.zeros_like(points)
+    for k in range(3):
+        for c in range(3):
+            n[:, c] += np.bincount(faces[:, k], fn[:, c], len(points))
+    return n / np.linalg.norm(n, axis=1, keepdims=True).clip(1e-12)
+
+
+def _rotate_about(points: np.ndarray, joint: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    rel = points - joint
+    c, s = np.cos(angles), np.sin(angles)
+    out = points.copy()
+    out[:, 1] = joint[1] + rel[:, 1] * c - rel[:, 2] * s
+    out[:, 2] = joint[2] + rel[:, 1] * s + rel[:, 2] * c
+    return out
