@@ -60,7 +60,7 @@ class Player(ABC):
     @abstractmethod
     def render(self, frame: Frame) -> np.ndarray: ...
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - most players hold nothing
         """Free what the player holds (a render window)."""
 
 

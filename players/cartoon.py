@@ -151,7 +151,7 @@ class CartoonPlayer(Player):
         for side in ("l", "r"):
             fill(self._curve(neutral_px, f"eye_{side}"), WHITE, "eyes")
         iris_r = 0.5 * self.fapu.IRISD0 * s
-        for side, pupil_id, yaw_i, pitch_i, dilate_i in (("l", "3.5", 22, 24, 28), ("r", "3.6", 23, 25, 29)):
+        for pupil_id, yaw_i, pitch_i, dilate_i in (("3.5", 22, 24, 28), ("3.6", 23, 25, 29)):
             c = px[self.index[pupil_id]].copy()
             v, m = frame.values, frame.mask
             eye_r = 1.2 * s  # eyeball radius

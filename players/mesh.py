@@ -145,9 +145,9 @@ def build_face() -> FaceMesh:
     colours[brows] = BROW
     # Feature points: the nearest vertex, moved exactly onto the point's (x, y); z from the surface.
     feature = {}
-    for pid in ("2.1", "2.10", "2.11", "2.12", "4.1", "4.2", "4.3", "4.4", "4.5", "4.6", "5.1", "5.2", "5.3", "5.4",
-                "8.1", "8.2", "8.3", "8.4", "8.5", "8.6", "8.7", "8.8", "9.15", "9.3", "9.1", "9.2", "11.1",
-                "2.4", "2.5", "2.6", "2.7", "2.8", "2.9", "2.13", "2.14", "3.7", "3.8", "3.11", "3.12"):  # fmt: skip
+    on_mesh = "2.1 2.10 2.11 2.12 2.13 2.14 2.4 2.5 2.6 2.7 2.8 2.9 3.7 3.8 3.11 3.12 4.1 4.2 4.3 4.4 4.5 4.6"
+    on_mesh += " 5.1 5.2 5.3 5.4 8.1 8.2 8.3 8.4 8.5 8.6 8.7 8.8 9.1 9.2 9.3 9.15 11.1"
+    for pid in on_mesh.split():
         target = fp[pid][:2]
         pool = np.arange(len(points))
         if pid in ("2.6", "2.7"):

@@ -141,7 +141,7 @@ def propose(image_bgr: np.ndarray) -> tuple[Portrait, str]:
         cascade = cv2.CascadeClassifier(cv2.data.haarcascades + "haarcascade_frontalface_default.xml")
         faces = cascade.detectMultiScale(gray, 1.1, 5, minSize=(60, 60))
         if len(faces) == 0:
-            raise FapError(
+            raise FapError(  # noqa: B904 - the markers' absence is not the error's cause
                 "no face found (neither the 14 markers nor a frontal face): mark the points by hand"
             )
         x, y, w, h = max(faces, key=lambda f: f[2] * f[3])
