@@ -1,0 +1,111 @@
+"""fap-play: animate a face (or three) from a FAP stream: to a video, PNG frames, or a window."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from ..errors import FapError
+from ..io import read
+from .common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, entry, parser
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise FapError(f"--size is WIDTHxHEIGHT, got {text!r}") from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise FapError(f"--size must be between 16x16 and 4096x4096, got {text!r}")
+    return w, h
+
+
+def main(argv: list[str]) -> int:
+    from players import PLAYERS, available, make
+    from players.sinks import open_sink
+    from players.timeline import resample
+
+    p = parser(
+        "fap-play",
+        "Animate faces from a FAP stream in any supported format (sniffed): file or - for stdin.",
+    )
+    p.add_argument("input", nargs="?", help="the stream")
+    p.add_argument("--model", default="cartoon", choices=[*PLAYERS, "all"], help="the face (default cartoon)")
+    p.add_argument("-o", "--output", help="video (.mp4 .mkv .avi), PNG folder or pattern; default a window")
+    p.add_argument("--fps", type=float, help="output frame rate (default the stream's; frames interpolated)")
+    p.add_argument("--size", default="640x480", help="image size per face (default 640x480)")
+    p.add_argument("--sheet", metavar="PNG", help="also write a contact sheet of key frames")
+    p.add_argument("--portrait", metavar="JSON", help="the morph player's portrait file (default: built in)")
+    p.add_argument("--no-fdp", action="store_true", help="ignore the stream's conformation: the default face")
+    p.add_argument("--list", action="store_true", help="list the players and whether they can run here")
+    p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
+    args = p.parse_args(argv)
+    if args.list:
+        for name, (ok, what) in available().items():
+            print(f"{name:<8} {'yes' if ok else 'no ':<4} {what}")
+        return EXIT_OK
+    if not args.input:
+        p.print_usage(sys.stderr)
+        print("fap-play: error: give the stream to play (or --list)", file=sys.stderr)
+        return EXIT_USAGE
+    size = _size(args.size)
+    seq = read(args.input)
+    if not len(seq):
+        raise FapError(f"{args.input}: no frames to play")
+    conformation = None if args.no_fdp else seq.conformation
+    names = list(PLAYERS) if args.model == "all" else [args.model]
+    options = {}
+    if args.portrait:
+        from players.portrait import load_portrait
+
+        options["morph"] = {"portrait": load_portrait(args.portrait)}
+    faces = [make(n, conformation, size, **options.get(n, {})) for n in names]
+    fps = args.fps or seq.fps
+    sink = None
+    frames = 0
+    start = time.perf_counter()
+    interrupted = False
+    try:
+        sink = open_sink(args.output, fps, (size[0] * len(faces), size[1]))
+        live = args.output is None
+        t0 = time.monotonic()
+        for t, frame in resample(seq, args.fps):
+            images = [f.render(frame) for f in faces]
+            if live:  # a window plays at the stream's own rate
+                delay = t0 + (t - seq.frame_time(seq.frames[0])) - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+            sink.write(images[0] if len(images) == 1 else np.hstack(images))
+            frames += 1
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if sink is not None:
+            sink.close()
+    if args.sheet:
+        from players.sheet import contact_sheet, key_frames
+
+        import cv2
+
+        keys = key_frames(seq)
+        labels = [f"{seq.frame_time(f):.2f} s" for f in keys]
+        cv2.imwrite(args.sheet, cv2.cvtColor(contact_sheet(faces, keys, labels), cv2.COLOR_RGB2BGR))
+    for f in faces:
+        f.close()
+    seconds = time.perf_counter() - start
+    if not args.quiet:
+        where = sink.path if sink is not None else "-"
+        print(
+            f"fap-play: {'interrupted: ' if interrupted else ''}{frames} frames of {', '.join(names)} at"
+            f" {fps:g} fps -> {where} ({frames / seconds:,.0f} frames/s)",
+            file=sys.stderr,
+        )
+    return EXIT_INTERRUPTED if interrupted else EXIT_OK
+
+
+script = entry("fap-play", main)
+
+if __name__ == "__main__":
+    script()

@@ -1,0 +1,72 @@
+"""Contact sheets: key frames (columns) in each face (rows), like the seed's Figure 7.
+
+python -m players.sheet docs/faces.png     # the six basic expressions in every available face
+"""
+
+from __future__ import annotations
+
+import sys
+
+import cv2
+import numpy as np
+
+from fap.frame import FapSequence, Frame
+
+LABEL = (235, 235, 235)
+
+
+def key_frames(seq: FapSequence, count: int = 6) -> list[Frame]:
+    """The most expressive frames, spread in time: the frame of largest |FAP| sum in each of ``count``
+    equal stretches of the sequence."""
+    frames = list(seq)
+    if len(frames) <= count:
+        return frames
+    activity = [float(np.abs(f.values[2:47]).sum() + np.abs(f.values[50:]).sum()) for f in frames]
+    edges = np.linspace(0, len(frames), count + 1).astype(int)
+    return [
+        frames[a + int(np.argmax(activity[a:b]))] for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a
+    ]
+
+
+def contact_sheet(
+    players: list, frames: list[Frame], labels: list[str], cell: tuple[int, int] = (320, 240)
+) -> np.ndarray:
+    """An RGB image: one row per player, one column per frame, labelled."""
+    w, h = cell
+    sheet = np.zeros((h * len(players) + 24, w * len(frames), 3), np.uint8)
+    for c, label in enumerate(labels):
+        cv2.putText(sheet, label, (c * w + 6, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.5, LABEL, 1, cv2.LINE_AA)
+    for r, player in enumerate(players):
+        for c, frame in enumerate(frames):
+            img = cv2.resize(player.render(frame), cell, interpolation=cv2.INTER_AREA)
+            sheet[24 + r * h : 24 + (r + 1) * h, c * w : (c + 1) * w] = img
+        cv2.putText(
+            sheet, player.name, (6, 24 + r * h + h - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.5, LABEL, 1, cv2.LINE_AA
+        )
+    return sheet
+
+
+def expressions() -> tuple[list[Frame], list[str]]:
+    """The six basic expressions at full intensity, as the synthetic actor performs them, and neutral."""
+    from tracker.synthetic import EXPRESSIONS
+
+    frames = [Frame()] + [Frame.from_faps(faps) for faps in EXPRESSIONS.values()]
+    return frames, ["neutral", *EXPRESSIONS]
+
+
+def main(argv: list[str] | None = None) -> int:
+    from . import available, make
+
+    args = sys.argv[1:] if argv is None else argv
+    out = args[0] if args else "faces.png"
+    players = [make(name) for name, (ok, _) in available().items() if ok]
+    frames, labels = expressions()
+    cv2.imwrite(out, cv2.cvtColor(contact_sheet(players, frames, labels, (240, 180)), cv2.COLOR_RGB2BGR))
+    for p in players:
+        p.close()
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
