@@ -75,8 +75,8 @@ def open_sink(target: str | None, fps: float, size: tuple[int, int], title: str 
     if target is None:
         if not has_window():
             raise FapError(
-                "no window can open here (no display, or OpenCV without a GUI): give -o FILE.mp4 / .mkv / .avi,"
-                " or -o FOLDER/ for PNG frames"
+                "no window can open here (no display, or OpenCV without a GUI): give -o FILE.mp4 / .mkv /"
+                " .avi, or -o FOLDER/ for PNG frames"
             )
         return WindowSink(title)
     suffix = Path(target).suffix.lower()

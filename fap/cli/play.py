@@ -85,9 +85,9 @@ def main(argv: list[str]) -> int:
         if sink is not None:
             sink.close()
     if args.sheet:
-        from players.sheet import contact_sheet, key_frames
-
         import cv2
+
+        from players.sheet import contact_sheet, key_frames
 
         keys = key_frames(seq)
         labels = [f"{seq.frame_time(f):.2f} s" for f in keys]
