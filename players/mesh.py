@@ -34,16 +34,14 @@ LID_RADIUS = 1.35
 
 
 def _columns() -> np.ndarray:
-    base = np.concatenate(
-        [np.linspace(-7.5, 7.5, 23), 7.5 * np.sinh(np.linspace(-1.6, 1.6, 17)) / np.sinh(1.6)]
-    )
-    keys = [0.0, 0.55, 1.1, 1.25, 1.65, INNER_CORNER, 2.5, 2.9, 3.1, 3.5, 4.0, 4.5]
-    keys = keys + [-k for k in keys if k]
-    xs = list(keys)
-    for x in base:
+    """Grid columns: exact at the feature points' x, denser toward the middle; mirror-symmetric."""
+    base = np.concatenate([np.linspace(0, 7.5, 12), 7.5 * np.sinh(np.linspace(0, 1.6, 9)) / np.sinh(1.6)])
+    xs = [0.0, 0.55, 1.1, 1.25, 1.65, INNER_CORNER, 2.5, 2.9, 3.1, 3.5, 4.0, 4.5]
+    for x in sorted(base):
         if min(abs(x - k) for k in xs) > 0.28:
             xs.append(float(x))
-    return np.array(sorted(xs))
+    half = sorted(xs)
+    return np.array([-x for x in reversed(half[1:])] + half)
 
 
 def _rows() -> np.ndarray:
@@ -82,6 +80,7 @@ class FaceMesh:
     upper_lip: np.ndarray  # vertices of the upper lip's lip-line copies
     lower_lip: np.ndarray  # and the lower's
     eyes: dict[str, dict] = field(default_factory=dict)  # "l" / "r": eyeball and lid geometry
+    generated: bool = True  # the project's own mesh (with its mouth inside and eyes)
 
 
 def build_face() -> FaceMesh:

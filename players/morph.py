@@ -12,6 +12,10 @@ so the warp is continuous at every radius, follows a line exactly on it (a is ti
 where no line reaches. Node displacements are interpolated bilinearly to every pixel and the portrait is
 resampled once (``cv2.remap``). Where the inner lips part, the mouth opening is filled dark (a warp can
 only stretch the closed lips).
+
+Limits (measured by the tests): no grid cell folds over while any one tracked FAP stays within +-250
+(open_jaw 0..350), or all of them together within +-100 (open_jaw 0..150); beyond, cells near lines
+that move apart (the lips, the lids) can fold.
 """
 
 from __future__ import annotations

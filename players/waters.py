@@ -26,6 +26,7 @@ from fap.pose import rotation
 
 from .base import Player
 from .deform import displacements, head_rotation
+from .face import default_points
 from .mesh import EYE_AXES, EYEBALL_RADIUS, FaceMesh, build_face, lid_patch, mouth_inside
 from .muscles import face_muscles, solve_contractions
 
@@ -65,6 +66,9 @@ class WatersPlayer(Player):
         m = self.mesh
         fp = {k: m.points[v].copy() for k, v in m.feature.items()}
         for side, (top, bottom, pupil) in (("l", ("3.1", "3.3", "3.5")), ("r", ("3.2", "3.4", "3.6"))):
+            if side not in m.eyes:  # a user's mesh: the eye points of the default face
+                fp |= {k: v for k, v in default_points().items() if k in (top, bottom, pupil)}
+                continue
             c = m.eyes[side]["centre"]
             front = c[2] + EYEBALL_RADIUS
             fp[top] = np.array([c[0], c[1] + EYE_AXES[1], front])
@@ -107,6 +111,7 @@ class WatersPlayer(Player):
         across = 1 - _smooth((x - 2.6) / 3.6)  # fading across the cheeks from the mouth corners
         low = _smooth((-5.2 - y) / 2.0)  # the jaw line itself moves with the jaw
         w = below * np.maximum(across, low)
+        w[m.feature["2.1"]] = 1.0  # the chin goes with the jaw, whatever the mesh
         corners = [m.feature[k] for k in ("2.4", "2.5", "8.3", "8.4")]
         w[corners] = 0.5  # the corners stay half way, as the players' face model has it
         return w
@@ -123,7 +128,11 @@ class WatersPlayer(Player):
         return float(np.arccos(np.clip((rel[1] - drop) / rho, -1, 1)) - delta)
 
     def _rotate_jaw(self, pts: np.ndarray, angle: float) -> np.ndarray:
-        return _rotate_about(pts, JAW_JOINT, self.jaw_weight * angle) if angle else pts.copy()
+        out = pts.copy()
+        if angle:  # only the vertices the jaw carries: the rest stay bit for bit
+            moved = self.jaw_weight > 0
+            out[moved] = _rotate_about(pts[moved], JAW_JOINT, self.jaw_weight[moved] * angle)
+        return out
 
     def deform(self, frame: Frame) -> np.ndarray:
         """The face mesh's vertices for a frame (head pose not applied)."""
@@ -135,28 +144,29 @@ class WatersPlayer(Player):
         rest.mask[[2, 13, 14]] = False
         wanted = displacements(rest, self.fapu)
         self.contractions = {}
+        # Every muscle's pull is computed from the same jaw-moved mesh and summed: contractions superpose
+        # (applied one after another, the result would depend on their order).
+        base, total = pts, np.zeros_like(pts)
         for group, names in (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS)):
             residual = np.concatenate([wanted.get(k, np.zeros(3))[:2] for k in names])
             if not residual.any():
                 continue
             muscles = self.muscles[group]
             rows = self._rows[group]
-            ends = [self._ends(mu, pts) for mu in muscles]
+            ends = [self._ends(mu, base) for mu in muscles]
             jac = self._jacobians.get(group)
             if jac is None or group == "mouth" and self._jaw_now:
                 jac = np.column_stack(
-                    [mu.field(pts[rows], *e)[:, :2].ravel() for mu, e in zip(muscles, ends, strict=True)]
+                    [mu.field(base[rows], *e)[:, :2].ravel() for mu, e in zip(muscles, ends, strict=True)]
                 )
-                if not (
-                    group == "mouth" and self._jaw_now
-                ):  # the brows and a closed jaw: the same every frame
+                if not (group == "mouth" and self._jaw_now):  # the brows, or a closed jaw: fixed
                     self._jacobians[group] = jac
             c = solve_contractions(jac, residual)
             for mu, e, k in zip(muscles, ends, c, strict=True):
                 if k > 1e-9:
-                    pts = pts + k * mu.field(pts, *e)
+                    total += k * mu.field(base, *e)
                     self.contractions[mu.name] = float(k)
-        return pts
+        return base + total
 
     def _ends(self, mu, pts: np.ndarray) -> list[np.ndarray]:
         return [pts[v] + off for v, off in self._ties[mu.name]]
@@ -194,7 +204,7 @@ class WatersPlayer(Player):
                 actor.prop.interpolation = "gouraud"
             return mesh, actor
 
-        face, face_actor = add(m.points, m.faces, m.colours, specular=0.0)
+        face = add(m.points, m.faces, m.colours, specular=0.0)[0]
         eyes = {}
         for side, eye in m.eyes.items():
             _, ball = add(eye["points"], eye["faces"], eye["colours"], specular=0.3)
@@ -205,7 +215,9 @@ class WatersPlayer(Player):
                 lids.append(add(lp, lf, np.tile(np.array([215, 175, 150], np.uint8), (len(lp), 1)))[0])
             eyes[side] = (ball, lids, lf)
         ip, if_, ic = mouth_inside()
-        inside, inside_actor = add(ip, if_, ic, smooth=False)
+        if not m.generated:
+            ip, if_, ic = ip[:0], if_[:0], ic[:0]
+        inside = add(ip, if_, ic, smooth=False)[0] if len(if_) else None
         cam = pl.camera
         cam.position = (0.0, 0.3, 80.0)
         cam.focal_point = (0.0, 0.3, 5.0)
@@ -230,7 +242,7 @@ class WatersPlayer(Player):
         pts = self.deform(frame)
         _update(sc["face"], pts, vertex_normals(pts, self.mesh.faces))
         angle = self.jaw_angle(frame)
-        if angle or self._inside_moved:
+        if sc["inside"] is not None and (angle or self._inside_moved):
             _update(sc["inside"], _rotate_about(self._inside_points, JAW_JOINT, self._inside_weight * angle))
             self._inside_moved = bool(angle)
         head = np.eye(4)

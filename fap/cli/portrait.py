@@ -1,0 +1,48 @@
+"""fap-portrait: make the morph player's portrait file for a new picture (or a video's first frame)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import cv2
+
+from ..errors import FapError
+from .common import EXIT_OK, entry, parser
+
+
+def main(argv: list[str]) -> int:
+    from players.portrait import propose, save_portrait
+
+    p = parser(
+        "fap-portrait",
+        "Propose the conformation points and morph lines of a portrait and write them for editing: from the"
+        " 14 markers when the picture shows them (the performer's neutral video frame), else from OpenCV's"
+        " face detector. Use the result with fap-play --model morph --portrait FILE.json.",
+    )
+    p.add_argument("picture", help="an image, or a video (its first frame)")
+    p.add_argument(
+        "-o", "--output", required=True, help="the portrait file to write (.json; the image beside)"
+    )
+    args = p.parse_args(argv)
+    image = cv2.imread(args.picture, cv2.IMREAD_COLOR)
+    if image is None:
+        cap = cv2.VideoCapture(args.picture)
+        ok, image = cap.read()
+        cap.release()
+        if not ok:
+            raise FapError(f"{args.picture}: neither an image nor a video OpenCV can read")
+    portrait, how = propose(image)
+    out = Path(args.output)
+    save_portrait(portrait, out, out.with_suffix(".png").name)
+    print(
+        f"fap-portrait: {len(portrait.points)} points, {len(portrait.lines)} lines {how} -> {out}",
+        file=sys.stderr,
+    )
+    return EXIT_OK
+
+
+script = entry("fap-portrait", main)
+
+if __name__ == "__main__":
+    script()

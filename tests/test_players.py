@@ -1,0 +1,294 @@
+"""The players, against the tests of the players' spec, with exact expectations."""
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+import fap
+from fap import Frame
+from fap.errors import FapError
+from players import PLAYERS, available, make
+from players.cartoon import LAYERS, CartoonPlayer
+from players.deform import TRANSLATIONS
+from players.face import default_conformation
+from players.loaders import load_candide, load_waters, mesh_from
+from players.morph import MorphPlayer
+from players.muscles import Linear, Sphincter
+from players.portrait import LINES, Portrait, default_portrait
+from players.timeline import resample
+from players.waters import WatersPlayer
+
+from .conftest import CORPUS
+
+SYMMETRIC = {3: 200, 53: 120, 54: 120, 59: 150, 60: 150, 31: 180, 32: 180, 35: -60, 36: -60, 19: 300, 20: 300}
+
+
+@pytest.fixture(scope="module")
+def waters():
+    p = WatersPlayer()
+    yield p
+    p.close()
+
+
+def test_registry_lists_and_names_the_install_that_fixes_a_missing_dependency(monkeypatch):
+    assert set(available()) == {"cartoon", "morph", "waters"} and all(ok for ok, _ in available().values())
+    with pytest.raises(FapError, match="no player 'nope'"):
+        make("nope")
+    monkeypatch.setitem(PLAYERS, "fancy", ("players.cartoon", "CartoonPlayer", "no_such_package_xyz", "x"))
+    assert available()["fancy"] == (False, "needs no_such_package_xyz: pip install no_such_package_xyz")
+    with pytest.raises(FapError, match="pip install no_such_package_xyz"):
+        make("fancy")
+
+
+def test_default_face_fapu_by_hand():
+    fapu = default_conformation().fapu
+    assert pytest.approx((1.1, 6.2, 4.0, 2.5, 5.0)) == (fapu.IRISD0, fapu.ES0, fapu.ENS0, fapu.MNS0, fapu.MW0)
+    assert all(v > 0 for v in fapu.as_dict().values())
+
+
+# ---------------------------------------------------------------------------------------- cartoon
+
+
+def test_cartoon_control_points_move_by_exactly_fap_times_fapu():
+    p = CartoonPlayer()
+    for i, point, direction in TRANSLATIONS:
+        if direction[2] or point not in p.index:
+            continue
+        frame = Frame.from_faps({i + 1: 200})
+        moved = p.control_points(frame, pose=False)[p.index[point]] - p.neutral[p.index[point]]
+        want = 200 * p.fapu.scale(i + 1) * direction
+        assert np.allclose(moved, want, atol=1e-12), (i + 1, point)
+    chin = p.control_points(Frame.from_faps({3: 512}), pose=False)
+    assert chin[p.index["2.1"], 1] - p.neutral[p.index["2.1"], 1] == pytest.approx(-0.5 * p.fapu.MNS0)
+    # the lower lip follows the jaw
+    assert chin[p.index["8.2"], 1] - p.neutral[p.index["8.2"], 1] == pytest.approx(-0.5 * p.fapu.MNS0)
+
+
+def test_cartoon_neutral_layers_symmetry_and_closed_eyelid():
+    p = CartoonPlayer()
+    zero = p.render(Frame())
+    assert np.array_equal(p.control_points(Frame()), p.neutral)
+    assert p.order == list(LAYERS)
+    sym = p.render(Frame.from_faps(SYMMETRIC)).astype(int)
+    asym = p.render(Frame.from_faps({53: 200, 59: 200, 31: 250})).astype(int)
+    assert np.abs(sym - sym[:, ::-1]).mean() < 0.5 < np.abs(asym - asym[:, ::-1]).mean()
+    assert np.abs(zero.astype(int) - zero[:, ::-1]).mean() < 0.5
+    eye = p.to_pixels(p.neutral[p.index["3.5"]])
+    x, y = int(eye[0]), int(eye[1])
+    closed = p.render(Frame.from_faps({19: 1024}))
+    patch = closed[y - 3 : y + 4, x - 3 : x + 4].reshape(-1, 3)
+    assert not (patch == (250, 250, 250)).all(1).any()  # no eye white left where the left eye was
+    assert (zero[y - 3 : y + 4, x - 3 : x + 4] != closed[y - 3 : y + 4, x - 3 : x + 4]).any()
+
+
+# ------------------------------------------------------------------------------------------ morph
+
+
+def test_morph_neutral_is_the_portrait_exactly_and_nothing_outside_moves():
+    p = MorphPlayer()
+    assert np.array_equal(p.render(Frame()), default_portrait().image)
+    disp = p.node_displacements(Frame.from_faps(SYMMETRIC))
+    flat = disp.reshape(-1, 2)
+    reached = np.zeros(len(flat), bool)
+    reached[p.pair_node] = True
+    assert (flat[~reached] == 0).all() and np.abs(flat[reached]).max() > 1
+
+
+def line_portrait():
+    img = np.full((200, 240, 3), 128, np.uint8)
+    pts = {k: v for k, v in default_portrait().points.items()}
+    pts["8.3"], pts["8.4"] = np.array([56.0, 96.0]), np.array([152.0, 96.0])
+    return Portrait(img, pts, [["8.3", "8.4"]])
+
+
+def test_morph_a_translated_line_moves_its_nodes_by_the_translation():
+    p = MorphPlayer(portrait=line_portrait())
+    d = np.array([3.0, 8.0])  # the moved line runs along the grid row y = 104
+    field = p._field(p.src_p + d, p.src_q + d)
+    nodes = p.nodes.reshape(-1, 2)
+    on_line = (nodes[:, 1] == 104) & (nodes[:, 0] > 59) & (nodes[:, 0] < 155)
+    assert on_line.sum() >= 5
+    assert np.abs(field[on_line] + d).max() < 1e-3  # the node there samples from X - d: content moves by d
+
+
+def test_morph_is_continuous_across_a_radius():
+    p = MorphPlayer(portrait=line_portrait())
+    radius = float(p.radius[0])
+    d = np.array([0.0, 6.0])
+    mid = (p.src_p[0] + p.src_q[0]) / 2 + d  # the moved line's middle
+    ys = mid[1] + radius + np.linspace(-3, 3, 601)  # across its radius
+    x = np.column_stack([np.full_like(ys, mid[0]), ys])
+    p.pair_x, p.pair_node, p.pair_line, p.n_nodes = x, np.arange(len(x)), np.zeros(len(x), int), len(x)
+    field = p._field(p.src_p + d, p.src_q + d)
+    steps = np.abs(np.diff(field[:, 1]))
+    assert steps.max() < 0.01 and field[-1, 1] == 0  # no jump at the edge; nothing beyond it
+
+
+def folded_cells(p, faps) -> int:
+    grid = p.nodes + p.node_displacements(Frame.from_faps(faps))
+    u, v = grid[:-1, 1:] - grid[:-1, :-1], grid[1:, :-1] - grid[:-1, :-1]
+    return int((u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0] <= 0).sum())
+
+
+TRACKED = [51, 52, 53, 54, 59, 60, 31, 32, 33, 34, 35, 36, 37, 38]
+
+
+def test_morph_no_cell_folds_up_to_the_stated_limit():
+    """Stated limits (players/morph.py): any one tracked FAP within +-250 (open_jaw 0..350); all of
+    them at once within +-100 (open_jaw 0..150)."""
+    p = MorphPlayer()
+    for f in [*TRACKED, 3]:
+        for v in (250, -250) if f != 3 else (350,):
+            assert folded_cells(p, {f: v}) == 0, (f, v)
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        faps = {f: float(rng.uniform(-100, 100)) for f in TRACKED} | {3: float(rng.uniform(0, 150))}
+        assert folded_cells(p, faps) == 0
+    assert folded_cells(p, {53: 1000}) > 0  # beyond the limits it can fold: the limits are real
+
+
+# ----------------------------------------------------------------------------------------- waters
+
+
+def test_waters_open_jaw_512_lowers_2_1_by_half_mns0(waters):
+    frame = Frame.from_faps({3: 512})
+    pts = waters.deform(frame)
+    m = waters.mesh
+    chin = m.feature["2.1"]
+    assert m.points[chin, 1] - pts[chin, 1] == pytest.approx(0.5 * waters.fapu.MNS0, abs=1e-4)
+    brows = [m.feature[k] for k in ("4.1", "4.2", "4.3", "4.4", "4.5", "4.6")]
+    assert np.array_equal(pts[brows], m.points[brows])
+    assert waters.eyelids(frame) == waters.eyelids(Frame())
+    upper, lower = m.feature["2.2"], m.feature["2.3"]
+    assert np.array_equal(pts[upper], m.points[upper]) and pts[lower, 1] < m.points[lower, 1] - 0.5
+    assert np.isfinite(pts).all() and pts.shape == m.points.shape
+    assert waters.contractions == {}  # the jaw alone: no muscle was needed
+
+
+def test_waters_neutral_symmetry_and_eyelid(waters):
+    m = waters.mesh
+    assert np.array_equal(waters.deform(Frame()), m.points)
+    pts = waters.deform(Frame.from_faps(SYMMETRIC))
+    mirror = pts * np.array([-1, 1, 1])
+    # every vertex has its mirror image among the vertices
+    d = np.abs(pts[:, None, :2] - mirror[None, :, :2]).sum(2).min(1)
+    assert d.max() < 1e-6
+    lids = waters.eyelids(Frame.from_faps({19: 1024}))
+    assert lids["3.1"] == pytest.approx(waters.fp["3.3"][1])
+
+
+def test_waters_renders_rgb_off_screen(waters):
+    img = waters.render(Frame.from_faps(SYMMETRIC | {49: 15000}))
+    assert img.shape == (480, 640, 3) and img.dtype == np.uint8
+    assert img.std() > 10 and not np.array_equal(img, waters.render(Frame()))
+
+
+def test_muscle_on_a_flat_grid():
+    m = Linear("test", np.array([0.0, 0, 0]), np.array([4.0, 0, 0]), 1.0, 2.0, math.radians(40))
+    pts = np.array(
+        [
+            [4.0, 0, 0],  # on the axis at D = Rs (= the insertion): moves by exactly K
+            [4 * math.cos(math.radians(40)), 4 * math.sin(math.radians(40)), 0],  # mu = Omega
+            [8.0, 0, 0],  # D = Rf
+            [-2.0, 0, 0],  # behind the origin
+            [6.0, 1.0, 0],  # inside the zone
+        ]
+    )
+    f = m.field(pts)
+    assert np.allclose(f[0], [-1, 0, 0]) and np.allclose(f[1:4], 0, atol=1e-12)
+    assert np.linalg.norm(f[4]) > 0
+    other = Linear("other", np.array([8.0, 4, 0]), np.array([6.0, 1.0, 0]), 1.0, 2.0, math.radians(50))
+    both = 0.5 * m.field(pts) + 0.3 * other.field(pts)  # superposition: fields add
+    assert np.allclose(both[4], 0.5 * f[4] + 0.3 * other.field(pts)[4])
+    s = Sphincter("ring", np.zeros(3), 2.0, 1.0)
+    ring = np.array([[2.0, 0, 0], [0, 1.0, 0], [2 * math.cos(1), math.sin(1), 0], [0.5, 0.2, 0]])
+    g = s.field(ring)
+    assert np.allclose(g[:3], 0) and g[3, 0] < 0 and g[3, 1] < 0
+
+
+def test_user_meshes_in_candide_and_waters_layouts(tmp_path):
+    # A small mesh written in each layout: a 6 x 8 grid of a curved "face".
+    xs, ys = np.meshgrid(np.linspace(-1, 1, 6), np.linspace(-1.3, 1.3, 8))
+    pts = np.column_stack([xs.ravel(), ys.ravel(), 0.3 * (1 - xs.ravel() ** 2)])
+    tris = []
+    for r in range(7):
+        for c in range(5):
+            a = r * 6 + c
+            tris += [(a, a + 1, a + 7), (a, a + 7, a + 6)]
+    wfm = ["# VERTEX LIST:", str(len(pts))] + [" ".join(f"{v:.4f}" for v in p) for p in pts]
+    wfm += ["", "# FACE LIST:", str(len(tris))] + [" ".join(map(str, t)) for t in tris]
+    wfm += ["# ANIMATION UNITS LIST:", "0"]
+    (tmp_path / "face.wfm").write_text("\n".join(wfm) + "\n")
+    p, t = load_candide(tmp_path / "face.wfm")
+    assert p.shape == (48, 3) and t.shape == (70, 3)
+    (tmp_path / "faceline.dat").write_text(f"{len(pts)}\n" + "\n".join(" ".join(map(str, q)) for q in pts))
+    (tmp_path / "index.dat").write_text(
+        f"{len(tris)}\n" + "\n".join(" ".join(str(i + 1) for i in q) for q in tris)
+    )
+    (tmp_path / "muscle.dat").write_text("1\nzygomatic\n0.8 0.6 0.0\n0.3 -0.4 0.1\n0.4 0.9 40\n")
+    p2, t2, muscles = load_waters(tmp_path / "faceline.dat", tmp_path / "index.dat", tmp_path / "muscle.dat")
+    assert np.allclose(p2, p, atol=1e-4) and np.array_equal(t2, t) and muscles[0].name == "zygomatic"
+    player = WatersPlayer(mesh=mesh_from(p, t))
+    img = player.render(Frame.from_faps({3: 300, 31: 100}))
+    player.close()
+    assert img.shape == (480, 640, 3)
+    (tmp_path / "bad.wfm").write_text("# VERTEX LIST:\n2\n0 0 0\n1 1 1\n# FACE LIST:\n1\n0 1 5\n")
+    with pytest.raises(FapError, match="does not exist"):
+        load_candide(tmp_path / "bad.wfm")
+
+
+# ------------------------------------------------------------------------------- streams, timeline
+
+
+def test_resampling_interpolates_between_frames():
+    seq = fap.FapSequence([Frame.from_faps({3: 0}, index=0), Frame.from_faps({3: 100}, index=2)], fps=25)
+    out = list(resample(seq, 50))
+    assert [round(t, 3) for t, _ in out] == [0.0, 0.02, 0.04, 0.06, 0.08]
+    assert [f.get(3) for _, f in out] == pytest.approx([0, 25, 50, 75, 100])
+
+
+def corpus_files():
+    return sorted((CORPUS / "fap-text").glob("*.fap")) if (CORPUS / "fap-text").is_dir() else []
+
+
+@pytest.mark.skipif(not corpus_files(), reason="../shared/corpus/fap-text is absent")
+def test_every_player_renders_the_corpus(waters):
+    faces = [CartoonPlayer(), MorphPlayer(), waters]
+    for path in corpus_files():
+        seq = fap.read(path)
+        frames = list(seq)
+        for frame in frames[:: max(1, len(frames) // 20)]:
+            for face in faces:
+                img = face.render(frame)
+                assert img.shape[2] == 3 and img.dtype == np.uint8, path.name
+
+
+def test_every_player_renders_a_tracked_session(tmp_path, waters):
+    from tracker.session import Session
+    from tracker.sources import open_source
+
+    frames = list(Session(open_source("synthetic:speech")))
+    assert len(frames) == 150
+    for face in (CartoonPlayer(), MorphPlayer(), waters):
+        for frame in frames[::10]:
+            assert face.render(frame).shape == (480, 640, 3)
+
+
+def test_portrait_lines_use_known_points():
+    portrait = default_portrait()
+    assert portrait.lines == LINES
+    assert all(a in portrait.points and b in portrait.points for a, b in LINES)
+
+
+def test_cv_reads_back_the_written_video(tmp_path):
+    from players.sinks import open_sink
+
+    sink = open_sink(str(tmp_path / "x.mkv"), 25, (640, 480))
+    face = CartoonPlayer()
+    for v in range(0, 300, 30):
+        sink.write(face.render(Frame.from_faps({3: v})))
+    sink.close()
+    cap = cv2.VideoCapture(str(tmp_path / "x.mkv"))
+    assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 10
