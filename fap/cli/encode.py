@@ -13,6 +13,7 @@ from ..formats import FORMATS
 from ..formats.fdp_files import write_visage_fdp
 from ..frame import FapSequence
 from ..io import sidecar_path, temporary_beside, write
+from ..net.urls import parse_url
 from .common import EXIT_INTERRUPTED, EXIT_OK, entry, parser
 
 
@@ -51,10 +52,25 @@ def main(argv: list[str]) -> int:
     )
     p.add_argument("--fap-quant", type=int, default=1, help="bitstream quantiser 0..31 (default 1)")
     p.add_argument("--intra-interval", type=float, default=1.0, help="seconds between I-planes (default 1)")
+    p.add_argument(
+        "--to",
+        action="append",
+        metavar="URL",
+        help="also send live: udp://HOST:PORT, tcp://HOST:PORT (connect) or tcp://:PORT (listen); repeatable",
+    )
+    p.add_argument(
+        "--wire",
+        choices=("fba", "vreng", "xface"),
+        default="fba",
+        help="what --to sends: the FBA bitstream (default), VREng's datagrams, or an Xface UPLOAD_FAP task",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
     args = p.parse_args(argv)
 
     fmt = args.format or ("fba" if args.output is None else _format_for(args.output))
+    endpoints = [parse_url(u) for u in args.to or []]
+    if endpoints and args.output is None:
+        args.output = os.devnull  # sending live: no bitstream on stdout unless -o - asks for it
     to_stdout = args.output in (None, "-")
     if to_stdout and fmt == "fba" and sys.stdout.isatty():
         raise FapError("refusing to write a binary stream to a terminal: use -o FILE or a pipe")
@@ -77,17 +93,22 @@ def main(argv: list[str]) -> int:
     start = time.perf_counter()
     sink = _FbaSink(args, source.fps, to_stdout, live=source.live) if fmt == "fba" else None
     frames = []
+    live = _Live(endpoints, args, source.fps) if endpoints else None
     try:
         for frame in session:
+            if live is not None:
+                live.send(frame, session.tracker)
             if sink is not None:
                 sink.write(frame)
-            else:
+            if sink is None or args.wire == "xface":
                 frames.append(frame)
             progress.show(session.stats.frames)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         source.close()
+        if live is not None:
+            live.close(frames, session, source.fps)
     if session.stats.tracked == 0 and not interrupted:
         if sink is not None:
             sink.abandon()
@@ -162,6 +183,52 @@ class _FbaSink:
         if self.tmp is not None:
             self.out.close()
             Path(self.tmp).unlink(missing_ok=True)
+
+
+class _Live:
+    """The --to destinations, opened at the first tracked frame (the conformation exists by then)."""
+
+    def __init__(self, endpoints, args, fps: float) -> None:
+        self.endpoints, self.args, self.fps = endpoints, args, fps
+        self.senders = None
+        self.stream = None
+
+    def send(self, frame, tracker) -> None:
+        from ..net.others import VrengSender
+        from ..net.sender import LiveStream, open_sender
+
+        if self.senders is None:
+            fdp = write_visage_fdp(tracker.conformation, name="performer") if tracker.ready else None
+            if self.args.wire == "fba":
+                interval = (
+                    max(1, round(self.args.intra_interval * self.fps))
+                    if self.args.intra_interval > 0
+                    else None
+                )
+                self.stream = LiveStream(self.fps, fap_quant=self.args.fap_quant, intra_interval=interval)
+                self.senders = open_sender(self.endpoints, fdp)
+            elif self.args.wire == "vreng":
+                self.senders = [VrengSender(e, self.fps) for e in self.endpoints]
+            else:
+                self.senders = []  # Xface gets the whole session at the end
+        if self.args.wire == "fba":
+            chunk, intra = self.stream.chunk(frame)
+            for s in self.senders:
+                s.send(chunk, intra)
+        elif self.args.wire == "vreng":
+            for s in self.senders:
+                s.send_frame(frame)
+
+    def close(self, frames, session, fps: float) -> None:
+        from ..net.others import push_to_xface
+
+        for s in self.senders or []:
+            s.close()
+        if self.args.wire == "xface" and frames:
+            conformation = session.tracker.conformation if session.tracker.ready else None
+            seq = FapSequence(frames, fps=fps, name="session", conformation=conformation)
+            for e in self.endpoints:
+                push_to_xface(e, seq)
 
 
 class _Progress:

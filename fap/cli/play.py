@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import FapError
 from ..io import read
+from ..net.urls import is_url, parse_url
 from .common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, entry, parser
 
 
@@ -40,6 +41,10 @@ def main(argv: list[str]) -> int:
     p.add_argument("--portrait", metavar="JSON", help="the morph player's portrait file (default: built in)")
     p.add_argument("--no-fdp", action="store_true", help="ignore the stream's conformation: the default face")
     p.add_argument("--list", action="store_true", help="list the players and whether they can run here")
+    p.add_argument("--record", metavar="FILE", help="also write the frames played (any format, by extension)")
+    g = p.add_argument_group("live input (udp://:PORT, tcp://:PORT to listen, tcp://HOST:PORT to connect)")
+    g.add_argument("--frames", type=int, help="stop after this many frames")
+    g.add_argument("--idle", type=float, help="stop after this many seconds without data (default: wait)")
     p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
     args = p.parse_args(argv)
     if args.list:
@@ -51,6 +56,8 @@ def main(argv: list[str]) -> int:
         print("fap-play: error: give the stream to play (or --list)", file=sys.stderr)
         return EXIT_USAGE
     size = _size(args.size)
+    if is_url(args.input):
+        return _play_live(args, size)
     seq = read(args.input)
     if not len(seq):
         raise FapError(f"{args.input}: no frames to play")
@@ -65,6 +72,7 @@ def main(argv: list[str]) -> int:
     fps = args.fps or seq.fps
     sink = None
     frames = 0
+    played = []
     start = time.perf_counter()
     interrupted = False
     try:
@@ -78,6 +86,7 @@ def main(argv: list[str]) -> int:
                 if delay > 0:
                     time.sleep(delay)
             sink.write(images[0] if len(images) == 1 else np.hstack(images))
+            played.append(frame)
             frames += 1
     except KeyboardInterrupt:
         interrupted = True
@@ -100,6 +109,51 @@ def main(argv: list[str]) -> int:
         print(
             f"fap-play: {'interrupted: ' if interrupted else ''}{frames} frames of {', '.join(names)} at"
             f" {fps:g} fps -> {where} ({frames / seconds:,.0f} frames/s)",
+            file=sys.stderr,
+        )
+    return EXIT_INTERRUPTED if interrupted else EXIT_OK
+
+
+def _play_live(args, size) -> int:
+    """Frames from the network as they arrive: each rendered at once (no resampling)."""
+    from players import PLAYERS, make
+    from players.sinks import open_sink
+
+    from ..frame import FapSequence
+    from ..io import write
+    from ..net.receiver import Receiver
+
+    receiver = Receiver(parse_url(args.input), idle=args.idle, max_frames=args.frames)
+    names = list(PLAYERS) if args.model == "all" else [args.model]
+    faces = sink = None
+    played = []
+    interrupted = False
+    start = time.perf_counter()
+    try:
+        for frame in receiver:
+            if faces is None:  # the first frame: the conformation has arrived with the I-plane, if sent
+                conformation = None if args.no_fdp else receiver.conformation
+                faces = [make(n, conformation, size) for n in names]
+                sink = open_sink(args.output, receiver.fps, (size[0] * len(faces), size[1]))
+            images = [f.render(frame) for f in faces]
+            sink.write(images[0] if len(images) == 1 else np.hstack(images))
+            played.append(frame)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        receiver.close()
+        if sink is not None:
+            sink.close()
+        for f in faces or []:
+            f.close()
+    if args.record:
+        write(FapSequence(played, fps=receiver.fps, conformation=receiver.conformation), args.record)
+    s = receiver.stats
+    if not args.quiet:
+        print(
+            f"fap-play: {'interrupted: ' if interrupted else ''}{len(played)} frames from {args.input}"
+            f" ({s.datagrams} datagrams, {s.lost} lost, {s.dropped} dropped, {s.waiting_for_intra} planes"
+            f" skipped waiting for an I-plane) in {time.perf_counter() - start:.1f} s",
             file=sys.stderr,
         )
     return EXIT_INTERRUPTED if interrupted else EXIT_OK

@@ -136,7 +136,19 @@ class ArithDecoder:
     """Decodes one segment. Bits are read straight from the reader's bytes (this is the hot loop of
     decoding); the reader's position is updated at ``finish`` (and on a fault)."""
 
-    __slots__ = ("reader", "data", "nbytes", "start", "safe", "pos", "low", "high", "code", "zeros")
+    __slots__ = (
+        "reader",
+        "data",
+        "nbytes",
+        "start",
+        "safe",
+        "pos",
+        "low",
+        "high",
+        "code",
+        "zeros",
+        "violation",
+    )
 
     def __init__(self, reader: BitReader) -> None:
         self.reader = reader
@@ -150,6 +162,7 @@ class ArithDecoder:
         zero = data.find(0, first, window)
         self.safe = 8 * (zero if zero >= 0 else window - 1)
         self.zeros: int | None = 0
+        self.violation: int | None = None  # where a stuffed 1 was missing (judged at the segment's end)
         self.low = 0
         self.high = TOP
         self.code = 0
@@ -162,11 +175,13 @@ class ArithDecoder:
         for _ in range(n):
             if zeros == ZERO_RUN:
                 byte = pos >> 3
-                stuffed = (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0
-                pos += 1
-                if not stuffed:
-                    self._fault(pos)
-                zeros = 0
+                if (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0:
+                    pos += 1  # the stuffed 1: dropped
+                    zeros = 0
+                elif self.violation is None:
+                    # No stuffed 1. Inside the segment that is an error; in the look-ahead past its end
+                    # (a start code can follow a segment) it is the next field's data. finish() tells.
+                    self.violation = pos
             byte = pos >> 3
             b = (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0
             pos += 1
@@ -230,11 +245,13 @@ class ArithDecoder:
             high = (high << 1) | 1
             if zeros == ZERO_RUN:
                 byte = pos >> 3
-                stuffed = (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0
-                pos += 1
-                if not stuffed:
-                    self._fault(pos)
-                zeros = 0
+                if (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0:
+                    pos += 1  # the stuffed 1: dropped
+                    zeros = 0
+                elif self.violation is None:
+                    # No stuffed 1. Inside the segment that is an error; in the look-ahead past its end
+                    # (a start code can follow a segment) it is the next field's data. finish() tells.
+                    self.violation = pos
             byte = pos >> 3
             b = (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0
             pos += 1
@@ -296,6 +313,8 @@ class ArithDecoder:
         reader = self.reader
         if self.pos > reader.max_pos:
             reader.max_pos = self.pos
+        if self.violation is not None and self.violation < self.pos - REWIND:
+            self._fault(self.violation + 1)
         reader.pos = self.pos - REWIND
 
 

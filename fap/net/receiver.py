@@ -1,0 +1,232 @@
+"""Receiving a live session: frames as they arrive, whatever the network does.
+
+A datagram over :data:`~fap.net.wire.MAX_DATAGRAM` bytes, a datagram that is not ours, or bytes that
+do not decode are dropped and counted; the receiver then waits for the next I-plane (a lost datagram
+costs at most the frames up to it; a late joiner starts there). Waiting is bounded: every read has a
+timeout, and ``idle`` seconds without data end the session.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+from ..errors import FapError
+from ..fba.decoder import FbaDecoder
+from ..fba.tables import PLANE_START_CODES
+from ..formats.fdp_files import read_visage_fdp
+from ..frame import Frame
+from .sender import RESYNC
+from .urls import Endpoint
+from .wire import CONFORMATION, MAX_DATAGRAM, MAX_PREAMBLE, parse_datagram
+
+
+@dataclass
+class ReceiverStats:
+    frames: int = 0
+    datagrams: int = 0
+    dropped: int = 0  # oversized, foreign or undecodable datagrams / bytes
+    lost: int = 0  # sequence numbers that never came
+    waiting_for_intra: int = 0  # planes skipped while waiting for an I-plane
+    resyncs: int = 0
+    fault: str | None = None  # the last decoding problem, in words
+
+
+class Receiver:
+    """Iterate for frames. ``conformation`` holds the performer's once it has arrived."""
+
+    def __init__(
+        self, endpoint: Endpoint, *, idle: float | None = None, max_frames: int | None = None
+    ) -> None:
+        self.endpoint = endpoint
+        self.idle = idle
+        self.max_frames = max_frames
+        self.stats = ReceiverStats()
+        self.conformation = None
+        self.fps = 30.0
+        self._decoder: FbaDecoder | None = None
+        self._sock = None
+        self.ended = False
+        if endpoint.scheme == "udp":
+            self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+            try:
+                self._sock.bind((endpoint.bind_host, endpoint.port))
+            except OSError as err:
+                raise FapError(f"{endpoint}: cannot listen there ({err.strerror})") from None
+        elif endpoint.listen:
+            self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            try:
+                self._listener.bind((endpoint.bind_host, endpoint.port))
+            except OSError as err:
+                raise FapError(f"{endpoint}: cannot listen there ({err.strerror})") from None
+            self._listener.listen(1)
+        self._sock_timeout = 0.2
+
+    # --------------------------------------------------------------------------------------- decoding
+
+    def _fresh(self) -> None:
+        """A new decoder, primed to read a plane that starts right away; it must be an I-plane."""
+        self._decoder = FbaDecoder()
+        self._decoder.feed(RESYNC)
+
+    def _decode(self, data: bytes) -> list[Frame]:
+        if self._decoder is None:
+            self._fresh()
+        planes = self._decoder.feed(data)
+        self.fps = self._decoder.frame_rate
+        if self._decoder.fault is not None:
+            fault = self._decoder.fault
+            if fault.field == "is_intra":
+                self.stats.waiting_for_intra += 1  # a P-plane with nothing to predict from
+            else:
+                self.stats.dropped += 1
+                self.stats.fault = str(fault)
+            self._decoder = None
+        elif self._decoder.end is not None:
+            self.ended = True
+        return [p.frame for p in planes if p.frame is not None]
+
+    # ---------------------------------------------------------------------------------------- reading
+
+    def __iter__(self) -> Iterator[Frame]:
+        try:
+            if self.endpoint.scheme == "udp":
+                yield from self._udp()
+            else:
+                yield from self._tcp()
+        finally:
+            self.close()
+
+    def _counted(self, frames: list[Frame]) -> Iterator[Frame]:
+        for f in frames:
+            self.stats.frames += 1
+            yield f
+            if self.max_frames is not None and self.stats.frames >= self.max_frames:
+                self.ended = True
+                return
+
+    def _udp(self) -> Iterator[Frame]:
+        sock = self._sock
+        sock.settimeout(self._sock_timeout)
+        expected = None
+        last = time.monotonic()
+        started = False
+        while not self.ended:
+            try:
+                data = sock.recv(MAX_DATAGRAM + 1)
+            except TimeoutError:
+                # ``idle`` counts from the last datagram, once the session has begun
+                if self.idle is not None and started and time.monotonic() - last > self.idle:
+                    return
+                continue
+            started = True
+            last = time.monotonic()
+            self.stats.datagrams += 1
+            parsed = parse_datagram(data) if len(data) <= MAX_DATAGRAM else None
+            if parsed is None:
+                self.stats.dropped += 1
+                continue
+            seq, kind, payload = parsed
+            if kind == CONFORMATION:
+                self._take_fdp(payload)
+                continue
+            if expected is not None and seq != expected:
+                gap = (seq - expected) & 0xFFFFFFFF
+                if gap < 1 << 31:  # a later datagram: some were lost; resume at an I-plane
+                    self.stats.lost += gap
+                    self.stats.resyncs += 1
+                    self._decoder = None
+                else:  # an old or repeated one
+                    self.stats.dropped += 1
+                    continue
+            expected = (seq + 1) & 0xFFFFFFFF
+            yield from self._counted(self._decode(payload))
+
+    def _take_fdp(self, payload: bytes) -> None:
+        try:
+            self.conformation = read_visage_fdp(payload.decode("utf-8"), source="the sender's FDP")
+        except (UnicodeDecodeError, FapError):
+            self.stats.dropped += 1
+
+    def _tcp(self) -> Iterator[Frame]:
+        if self.endpoint.listen:
+            self._listener.settimeout(self.idle if self.idle is not None else None)
+            try:
+                self._sock, _ = self._listener.accept()
+            except TimeoutError:
+                return
+        else:
+            self._sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            self._sock.settimeout(5.0)
+            try:
+                self._sock.connect((self.endpoint.host, self.endpoint.port))
+            except OSError as err:
+                raise FapError(
+                    f"{self.endpoint}: cannot connect ({err.strerror or err}); is the sender listening?"
+                ) from None
+        sock = self._sock
+        sock.settimeout(self._sock_timeout)
+        buffer = b""
+        head_done = False
+        scanning = False  # after undecodable bytes: looking for the next plane start code
+        self._decoder = FbaDecoder()
+        last = time.monotonic()
+        while not self.ended:
+            try:
+                data = sock.recv(65536)
+            except TimeoutError:
+                if self.idle is not None and time.monotonic() - last > self.idle:
+                    return
+                continue
+            except OSError:
+                return
+            if not data:
+                yield from self._counted(
+                    [p.frame for p in (self._decoder.close() if self._decoder else []) if p.frame is not None]
+                )
+                return
+            last = time.monotonic()
+            if not head_done:
+                buffer += data
+                if buffer.startswith(b"FDP "):
+                    newline = buffer.find(b"\n")
+                    if newline < 0:
+                        if len(buffer) > 32:
+                            self.stats.dropped += 1
+                            return
+                        continue
+                    try:
+                        size = int(buffer[4:newline])
+                    except ValueError:
+                        size = MAX_PREAMBLE + 1
+                    if size > MAX_PREAMBLE:
+                        self.stats.dropped += 1
+                        return
+                    if len(buffer) < newline + 1 + size:
+                        continue
+                    self._take_fdp(buffer[newline + 1 : newline + 1 + size])
+                    buffer = buffer[newline + 1 + size :]
+                data, buffer, head_done = buffer, b"", True
+            if scanning:
+                buffer += data
+                found = [i for i in (buffer.find(c.to_bytes(4, "big")) for c in PLANE_START_CODES) if i >= 0]
+                if not found:
+                    buffer = buffer[-3:]
+                    continue
+                at = min(found) + 4
+                data, buffer, scanning = buffer[at:], b"", False
+                self._fresh()
+            frames = self._decode(data)
+            if self._decoder is None:  # a fault: find the next plane and resume at an I-plane there
+                scanning = True
+                self.stats.resyncs += 1
+            yield from self._counted(frames)
+
+    def close(self) -> None:
+        for s in (self._sock, getattr(self, "_listener", None)):
+            if s is not None:
+                s.close()
