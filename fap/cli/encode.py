@@ -214,7 +214,7 @@ class _Live:
         if self.args.wire == "fba":
             chunk, intra = self.stream.chunk(frame)
             for s in self.senders:
-                s.send(chunk, intra)
+                s.send(chunk, intra, frame.index)
         elif self.args.wire == "vreng":
             for s in self.senders:
                 s.send_frame(frame)

@@ -16,7 +16,7 @@ XFACE_PORT = 50011
 
 def vreng_datagram(frame: Frame, fps: float) -> bytes:
     """One frame as VREng's vaps server sends it: the mask line, a blank line, the value line."""
-    text = write_fap_text(FapSequence([frame], fps=fps), dialect="vreng-2.0")
+    text = write_fap_text(FapSequence([frame], fps=fps), dialect="vreng-2.0", keep_frame_numbers=True)
     lines = [line for line in text.splitlines() if line.strip()]
     mask, values = lines[-2], lines[-1]
     return f"{mask}\n\n{values}\n".encode("ascii")

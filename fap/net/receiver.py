@@ -130,10 +130,7 @@ class Receiver:
             if parsed is None:
                 self.stats.dropped += 1
                 continue
-            seq, kind, payload = parsed
-            if kind == CONFORMATION:
-                self._take_fdp(payload)
-                continue
+            seq, kind, first, payload = parsed
             if expected is not None and seq != expected:
                 gap = (seq - expected) & 0xFFFFFFFF
                 if gap < 1 << 31:  # a later datagram: some were lost; resume at an I-plane
@@ -144,7 +141,14 @@ class Receiver:
                     self.stats.dropped += 1
                     continue
             expected = (seq + 1) & 0xFFFFFFFF
-            yield from self._counted(self._decode(payload))
+            if kind == CONFORMATION:
+                self._take_fdp(payload)
+                continue
+            frames = self._decode(payload)
+            for k, f in enumerate(frames):  # numbered by the datagram: right even after a loss
+                f.index = first + k
+                f.time = f.index / self.fps
+            yield from self._counted(frames)
 
     def _take_fdp(self, payload: bytes) -> None:
         try:

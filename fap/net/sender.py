@@ -61,8 +61,8 @@ class UdpSender:
         self.seq = 0
         self.sent = self.dropped = 0
 
-    def _send(self, kind: bytes, payload: bytes) -> None:
-        packet = datagram(self.seq, kind, payload)
+    def _send(self, kind: bytes, payload: bytes, frame: int = 0) -> None:
+        packet = datagram(self.seq, kind, payload, frame)
         self.seq += 1
         for target in self.targets:
             try:
@@ -71,10 +71,10 @@ class UdpSender:
             except (BlockingIOError, ConnectionRefusedError, OSError):
                 self.dropped += 1  # nobody listening yet, or a full buffer: UDP does not wait
 
-    def send(self, chunk: bytes, intra: bool) -> None:
+    def send(self, chunk: bytes, intra: bool, frame: int = 0) -> None:
         if intra and self.fdp:
             self._send(CONFORMATION, self.fdp.encode("utf-8"))
-        self._send(PLANES, chunk)
+        self._send(PLANES, chunk, frame)
 
     def close(self) -> None:
         self._send(PLANES, END)
@@ -136,7 +136,7 @@ class _TcpSender:
             client.queue.popleft()
             client.queued -= len(data)
 
-    def send(self, chunk: bytes, intra: bool) -> None:
+    def send(self, chunk: bytes, intra: bool, frame: int = 0) -> None:
         self._accept()
         for client in self.clients:
             self._offer(client, chunk, intra)
@@ -182,6 +182,9 @@ class TcpServer(_TcpSender):
                 return
             sock.setblocking(False)
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            # A small kernel buffer, so that the bounded queue, not the kernel, decides how far behind
+            # a receiver can fall.
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, max(4096, self.max_queue // 2))
             self.clients.append(_Client(sock, self._head()))
 
     def close(self) -> None:
