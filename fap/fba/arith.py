@@ -206,7 +206,8 @@ class ArithDecoder:
     def _renormalise(self, low: int, high: int) -> None:
         code, pos, data = self.code, self.pos, self.data
         if pos + 32 <= self.safe:
-            # The usual case: at most 31 shifts, all within bits that hold no stuffing.
+            # The usual case: at most 31 shifts, all within bits that hold no stuffing. The same shifts
+            # as the loop below without its stuffing bookkeeping (kept inline: the hottest loop of all).
             while True:
                 if high < Q2:
                     pass

@@ -19,7 +19,7 @@ from ..fba.tables import PLANE_START_CODES
 from ..formats.fdp_files import read_visage_fdp
 from ..frame import Frame
 from .sender import RESYNC
-from .urls import Endpoint
+from .urls import Endpoint, bound_socket
 from .wire import CONFORMATION, MAX_DATAGRAM, MAX_PREAMBLE, parse_datagram
 
 
@@ -50,20 +50,10 @@ class Receiver:
         self._sock = None
         self.ended = False
         if endpoint.scheme == "udp":
-            self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self._sock = bound_socket(endpoint)
             self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
-            try:
-                self._sock.bind((endpoint.bind_host, endpoint.port))
-            except OSError as err:
-                raise FapError(f"{endpoint}: cannot listen there ({err.strerror})") from None
         elif endpoint.listen:
-            self._listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-            self._listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            try:
-                self._listener.bind((endpoint.bind_host, endpoint.port))
-            except OSError as err:
-                raise FapError(f"{endpoint}: cannot listen there ({err.strerror})") from None
-            self._listener.listen(1)
+            self._listener = bound_socket(endpoint, backlog=1)
         self._sock_timeout = 0.2
 
     # --------------------------------------------------------------------------------------- decoding

@@ -14,7 +14,6 @@ the encoder's ``flush()`` writes after it, so every chunk is decodable the momen
 
 from __future__ import annotations
 
-import errno
 import socket
 from collections import deque
 
@@ -22,7 +21,7 @@ from ..errors import FapError
 from ..fba.encoder import FbaEncoder, rate_code
 from ..fba.tables import END_CODE, OBJECT_START_CODE, PLANE_START_CODE
 from ..frame import Frame
-from .urls import Endpoint
+from .urls import Endpoint, bound_socket
 from .wire import CONFORMATION, PLANES, datagram, preamble
 
 OBJECT_START = OBJECT_START_CODE.to_bytes(4, "big")
@@ -164,13 +163,7 @@ class _TcpSender:
 class TcpServer(_TcpSender):
     def __init__(self, endpoint: Endpoint, fdp_text: str | None = None, max_queue: int = 64 * 1024) -> None:
         super().__init__(fdp_text, max_queue)
-        self.listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        self.listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            self.listener.bind((endpoint.bind_host, endpoint.port))
-        except OSError as err:
-            raise FapError(f"{endpoint}: cannot listen there ({err.strerror})") from None
-        self.listener.listen(16)
+        self.listener = bound_socket(endpoint)
         self.listener.setblocking(False)
         self.endpoint = endpoint
 
@@ -216,7 +209,3 @@ def open_sender(endpoints: list[Endpoint], fdp_text: str | None = None):
         if e.scheme == "tcp":
             senders.append(TcpServer(e, fdp_text) if e.listen else TcpClient(e, fdp_text))
     return senders
-
-
-def would_block(err: OSError) -> bool:
-    return err.errno in (errno.EAGAIN, errno.EWOULDBLOCK)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import socket
 from dataclasses import dataclass
 
 from ..errors import FapError
@@ -42,3 +43,19 @@ def parse_url(text: str) -> Endpoint:
             f"{text}: give a port number 1..65535 (e.g. {scheme}://127.0.0.1:5000 or {scheme}://:5000)"
         )
     return Endpoint(scheme, host.strip("[]"), int(port))
+
+
+def bound_socket(endpoint: Endpoint, backlog: int = 16) -> socket.socket:
+    """A socket bound where ``endpoint`` says (listening, for TCP), or one clear error."""
+    kind = socket.SOCK_DGRAM if endpoint.scheme == "udp" else socket.SOCK_STREAM
+    sock = socket.socket(socket.AF_INET, kind)
+    if kind == socket.SOCK_STREAM:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((endpoint.bind_host, endpoint.port))
+    except OSError as err:
+        sock.close()
+        raise FapError(f"{endpoint}: cannot listen there ({err.strerror})") from None
+    if kind == socket.SOCK_STREAM:
+        sock.listen(backlog)
+    return sock
