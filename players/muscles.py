@@ -70,7 +70,7 @@ class Sphincter:
 
 def face_muscles(fp: dict[str, np.ndarray], ens: float) -> dict[str, list]:
     """The muscles of a face, defined from its feature points (so they transfer between meshes), in the
-    order the inverse mapping solves them: the mouth's, then the brows'."""
+    order the inverse mapping solves them: the mouth's, the brows', the eyes'."""
     mouth, brows = [], []
     for side, s, corner, upper, lower, cheekbone, chin in (
         ("l", 1, "8.3", "8.5", "8.7", "5.3", "2.11"),
@@ -133,7 +133,13 @@ def face_muscles(fp: dict[str, np.ndarray], ens: float) -> dict[str, list]:
         )
     centre = (fp["8.1"] + fp["8.2"]) / 2
     mouth.append(Sphincter("orbicularis_oris", centre, 2.9, 1.4))
-    return {"mouth": mouth, "brows": brows}
+    # The eyes' sphincters (orbicularis oculi) draw the skin around each eye toward it: a squint, which
+    # lifts the cheeks (FAPs 41, 42).
+    eyes = [
+        Sphincter(f"orbicularis_oculi_{side}", fp[pupil], 2.6, 3.0)
+        for side, pupil in (("l", "3.5"), ("r", "3.6"))
+    ]
+    return {"mouth": mouth, "brows": brows, "eyes": eyes}
 
 
 def solve_contractions(jacobian: np.ndarray, residual: np.ndarray, damping: float = 1e-3) -> np.ndarray:

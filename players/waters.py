@@ -49,6 +49,9 @@ MOUTH_POINTS = (
     "2.9",
 )
 BROW_POINTS = ("4.1", "4.2", "4.3", "4.4", "4.5", "4.6")
+CHEEK_POINTS = ("5.3", "5.4")
+#: The inverse mapping's order: mouth (after the jaw), then brows, then the eyes' sphincters (cheeks).
+GROUPS = (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS), ("eyes", CHEEK_POINTS))
 JAW_JOINT = np.array([0.0, -1.5, -1.5])  # the axis through both jaw joints runs along x through here
 BACKGROUND = (40, 60, 80)
 
@@ -91,10 +94,7 @@ class WatersPlayer(Player):
                     tie.append((v, p - m.points[v]))
                 self._ties[mu.name] = tie
         self.jaw_weight = self._jaw_weights()
-        self._rows = {
-            name: np.array([m.feature[k] for k in pts])
-            for name, pts in (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS))
-        }
+        self._rows = {name: np.array([m.feature[k] for k in pts]) for name, pts in GROUPS}
         self._scene = None
         self._inside_moved = False
         self._lid_at: dict[str, float] = {}
@@ -147,7 +147,7 @@ class WatersPlayer(Player):
         # Every muscle's pull is computed from the same jaw-moved mesh and summed: contractions superpose
         # (applied one after another, the result would depend on their order).
         base, total = pts, np.zeros_like(pts)
-        for group, names in (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS)):
+        for group, names in GROUPS:
             residual = np.concatenate([wanted.get(k, np.zeros(3))[:2] for k in names])
             if not residual.any():
                 continue

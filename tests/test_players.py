@@ -179,6 +179,14 @@ def test_waters_neutral_symmetry_and_eyelid(waters):
     assert lids["3.1"] == pytest.approx(waters.fp["3.3"][1])
 
 
+def test_waters_cheek_lift_is_the_eye_sphincter(waters):
+    pts = waters.deform(Frame.from_faps({41: 200}))
+    m = waters.mesh
+    left, right = m.feature["5.3"], m.feature["5.4"]
+    assert pts[left, 1] - m.points[left, 1] > 0.1 and np.array_equal(pts[right], m.points[right])
+    assert set(waters.contractions) == {"orbicularis_oculi_l"}
+
+
 def test_waters_renders_rgb_off_screen(waters):
     img = waters.render(Frame.from_faps(SYMMETRIC | {49: 15000}))
     assert img.shape == (480, 640, 3) and img.dtype == np.uint8

@@ -277,3 +277,22 @@ def test_conformation_is_the_performers():
 def test_camera_matrix_default_focal():
     k = camera_matrix(640, 480)
     assert k[0, 0] == pytest.approx(704) and (k[0, 2], k[1, 2]) == (320, 240)
+
+
+def test_calibration_takes_the_colour_range_from_the_markers():
+    a = actor("synthetic:neutral")
+    tracker = Tracker(fps=a.fps, calibrate=True)
+    before = (tracker.low.copy(), tracker.high.copy())
+    for i in range(a.frames):
+        result = tracker.track(a.render(i)[0], i)
+    assert not (np.array_equal(tracker.low, before[0]) and np.array_equal(tracker.high, before[1]))
+    hue = int(tracker.low[0]) + 12
+    assert 50 <= hue <= 70  # the markers' own hue (green, about 60)
+    assert result is not None and result.found.all()
+
+
+def test_the_actor_writes_a_video_from_the_command_line(tmp_path):
+    from tracker.synthetic import main
+
+    assert main(["joy", str(tmp_path / "joy.mkv")]) == 0
+    assert (tmp_path / "joy.truth.jsonl").is_file() and (tmp_path / "joy.pose.json").is_file()

@@ -474,3 +474,23 @@ def actor(spec: str = "synthetic", **kwargs) -> SyntheticActor:
 
         raise FapError(f"no synthetic performance {name!r}; there are: {', '.join(PERFORMANCES)}")
     return SyntheticActor(PERFORMANCES[name], **kwargs)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m tracker.synthetic NAME OUT.mkv``: write a performance as a video, with its truth beside."""
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 2:
+        print(
+            f"usage: python -m tracker.synthetic NAME OUT.mkv   (NAME: {', '.join(PERFORMANCES)})",
+            file=sys.stderr,
+        )
+        return 2
+    frames = actor(f"synthetic:{args[0]}").write(args[1])
+    print(f"wrote {frames} frames to {args[1]} (truth: .truth.jsonl and .pose.json beside it)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
