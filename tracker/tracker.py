@@ -130,6 +130,7 @@ class Tracker:
             h, w = frame.shape[:2]
             self.size = (w, h)
             self.k = camera_matrix(w, h, self.focal)
+            self._kinv = np.linalg.inv(self.k)
         self.frames_seen += 1
         if self.pos is None:
             self._locate(frame, first=True)
@@ -355,8 +356,7 @@ class Tracker:
         rel = HEAD_TO_CAMERA @ r
         pitch, yaw, roll = (math.degrees(a) for a in angles(rel))
         # Each marker's ray, cut with the plane through its neutral position parallel to the face.
-        kinv = np.linalg.inv(self.k)
-        rays = np.column_stack([self.pos, np.ones(14)]) @ kinv.T
+        rays = np.column_stack([self.pos, np.ones(14)]) @ self._kinv.T
         normal = r[:, 2]
         origins = self.model @ r.T + t
         lam = (origins @ normal) / (rays @ normal)
