@@ -6,8 +6,9 @@
    depths, :mod:`tracker.sfm`).
 2. Per frame: search regions around each group's predicted markers (kept apart), blobs found by
    adaptive sampling (:mod:`tracker.segment`), one blob per marker by nearest prediction (never two
-   markers on one blob), recovery of lost markers by widening their regions and, when every marker is
-   lost, by locating the face again over the whole frame.
+   markers on one blob; touching markers split), lost markers looked for where the head motion carries
+   them, in widening regions; when the references are lost two frames running, the face is located
+   again over the whole frame. A detection that breaks the layout's order (a swap) is refused.
 3. Head-motion correction, by either method:
    * ``"3d"`` (the default): head pose from the four references with ``cv2.solvePnP`` on the estimated
      3-D markers; each expression marker's displacement read in the head's own frame (its viewing ray
@@ -28,11 +29,11 @@ import numpy as np
 
 from fap.conformation import Conformation
 from fap.errors import FapError
-from fap.fapu import AU, FAPU
+from fap.fapu import AU
 
 from .geometry import HEAD_TO_CAMERA, angles, camera_matrix
 from .head import TEMPLATE_POINTS, faps_from_displacements, fapu_from_markers
-from .layout import DEFAULT_LAYOUT, EXPRESSION, REFERENCES, Layout
+from .layout import DEFAULT_LAYOUT, Layout
 from .segment import STRIDES, Acceptance, Box, RegionScan, early_stop, find_blobs, split_cluster
 from .sfm import estimate_structure, solve_pose
 
@@ -104,6 +105,7 @@ class Tracker:
         self.vel = np.zeros((14, 2))
         self.lost = np.zeros(14, int)  # frames since each marker was last found
         self.accept = Acceptance()
+        self.radius = 5.0  # a marker's radius in pixels: a guess until the neutral frames measure it
         self.lost_frames = 0  # frames with at least one marker lost
         self.relocations = 0
         self.rejected = 0  # marker detections refused because they broke the layout's order
@@ -242,7 +244,7 @@ class Tracker:
         """Each group's box: its predicted markers plus a margin that grows with speed and with the
         frames its markers have been lost; then kept apart."""
         w, h = self.size
-        radius = getattr(self, "radius", 5.0)
+        radius = self.radius
         order, starts = self._group_order
         p = pred[order]
         lo = np.minimum.reduceat(p, starts)
@@ -503,4 +505,4 @@ def _separate(lo: np.ndarray, hi: np.ndarray, points: list[np.ndarray]) -> list[
     return [Box(*row) for row in boxes.tolist()]
 
 
-__all__ = ["Tracker", "Result", "TrackingError", "METHODS", "FAPU", "EXPRESSION", "REFERENCES"]
+__all__ = ["METHODS", "Result", "Tracker", "TrackingError"]
