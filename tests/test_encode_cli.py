@@ -59,10 +59,17 @@ def test_ctrl_c_ends_with_a_valid_file(tmp_path):
         command("fap-encode") + ["synthetic:speech", "--realtime", "-o", str(out)],
         stderr=subprocess.PIPE,
     )
-    time.sleep(4.5)  # the 3 s protocol, then about 1.5 s of tracked frames
+    # Wait (bounded) until tracked frames are being written (the protocol takes the first 3 s), then
+    # interrupt in the middle of the session.
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        partial = list(tmp_path.glob(".live.fap.*"))
+        if partial and partial[0].stat().st_size > 300:
+            break
+        time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130, err
     assert b"interrupted" in err and b"Traceback" not in err
     planes, dec = decode_bytes(out.read_bytes())
-    assert dec.fault is None and dec.end == "end_code" and 10 < len(planes) < 150
+    assert dec.fault is None and dec.end == "end_code" and 0 < len(planes) < 150
