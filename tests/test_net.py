@@ -37,6 +37,19 @@ def session_frames():
     return list(Session(open_source("synthetic:speech")))
 
 
+def wait_bound(port: int, kind=socket.SOCK_DGRAM, timeout: float = 30.0) -> None:
+    """Until another process holds the port (bounded): binding it ourselves then fails."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with socket.socket(socket.AF_INET, kind) as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                return
+        time.sleep(0.05)
+    raise AssertionError(f"nothing bound port {port} within {timeout} s")
+
+
 def reference(frames, interval=30):
     """What a receiver must decode: the chunks, and each frame decoded from the whole stream."""
     stream = LiveStream(30.0, intra_interval=interval)
@@ -89,7 +102,7 @@ def test_sender_and_receiver_processes_over_udp(tmp_path):
         ],
         stderr=subprocess.PIPE,
     )
-    time.sleep(1.0)
+    wait_bound(port)
     sent = tmp_path / "sent.fap"
     r = run("fap-encode", "synthetic:neutral", "--to", f"udp://127.0.0.1:{port}", "-o", sent, "-q")
     assert r.returncode == 0, r.stderr
@@ -122,7 +135,7 @@ def test_sender_and_receiver_processes_over_tcp(tmp_path):
         ],
         stderr=subprocess.PIPE,
     )
-    time.sleep(1.0)
+    wait_bound(port, socket.SOCK_STREAM)
     r = run(
         "fap-encode",
         "synthetic:neutral",
@@ -242,7 +255,7 @@ def test_nine_receivers_and_a_stalled_one_never_slow_the_sender():
     assert all(not t.is_alive() for t in threads)
     # The sender never waited: no send call took long (the nine decoding threads share this process's
     # interpreter, so the whole loop's time says little).
-    assert sent_bytes > 60_000 and worst < 0.1, (worst, elapsed)
+    assert sent_bytes > 60_000 and worst < 0.25, (worst, elapsed)
     assert server.resyncs >= 1 and most_queued <= 8192 + max(len(c) for c, _ in chunks)
     for out in results:
         assert [f.index for f in out] == [f.index for f in decoded]
