@@ -194,9 +194,11 @@ class RegionScan:
         group = np.full(self.n, -1)
         if self.n <= 1:
             return group
-        x, y = self.blobs[:, 0], self.blobs[:, 1]
-        for k, b in enumerate(boxes):
-            group[(x >= b.x0) & (x < b.x1) & (y >= b.y0) & (y < b.y1)] = k
+        lo = np.array([(b.x0, b.y0) for b in boxes])
+        hi = np.array([(b.x1, b.y1) for b in boxes])
+        xy = self.blobs[:, None, :2]
+        inside = ((xy >= lo) & (xy < hi)).all(2)  # clusters x regions (regions do not overlap)
+        group = np.where(inside.any(1), inside.argmax(1), -1)
         group[0] = -1
         return group
 
