@@ -361,3 +361,28 @@ def test_xface_upload_fap(tmp_path):
     assert len(seq) == len(sent) == 90
     assert seq.info.dialect == "xface"
     assert all(np.allclose(a.values, b.values) for a, b in zip(seq, sent, strict=True))
+
+
+def test_a_late_joiner_starts_at_the_next_i_plane_with_the_conformation(session_frames):
+    chunks, decoded = reference(session_frames, interval=30)
+    from fap.formats.fdp_files import write_visage_fdp
+    from players.face import default_conformation
+
+    port = free_port()
+    fdp = write_visage_fdp(default_conformation(), name="performer")
+    sender = UdpSender([parse_url(f"udp://127.0.0.1:{port}")], fdp_text=fdp)
+    for (chunk, intra), frame in list(zip(chunks, decoded, strict=True))[:40]:
+        sender.send(chunk, intra, frame.index)  # nobody listens yet: these are lost to the late one
+    receiver = Receiver(parse_url(f"udp://:{port}"), idle=1.0)
+    got = []
+    t = threading.Thread(target=collect, args=(receiver, got))
+    t.start()
+    time.sleep(0.3)
+    for (chunk, intra), frame in list(zip(chunks, decoded, strict=True))[40:]:
+        sender.send(chunk, intra, frame.index)
+        time.sleep(0.001)
+    sender.close()
+    t.join(10)
+    first_intra = next(i for i in range(40, len(chunks)) if chunks[i][1])
+    assert [f.index for f in got] == [f.index for f in decoded[first_intra:]]
+    assert receiver.conformation is not None and receiver.conformation.fapu == default_conformation().fapu

@@ -296,3 +296,10 @@ def test_the_actor_writes_a_video_from_the_command_line(tmp_path):
 
     assert main(["joy", str(tmp_path / "joy.mkv")]) == 0
     assert (tmp_path / "joy.truth.jsonl").is_file() and (tmp_path / "joy.pose.json").is_file()
+
+
+def test_a_lossy_mp4v_video_still_tracks_within_20_fapu():
+    from tracker.evaluate import evaluate_video
+
+    overall, worst = evaluate_video("turn15", ".mp4")
+    assert overall <= 20 and worst <= 25

@@ -11,7 +11,7 @@ import time
 
 import cv2
 
-from tracker.evaluate import EXPRESSION_FAPS, evaluate
+from tracker.evaluate import EXPRESSION_FAPS, evaluate, evaluate_video
 from tracker.synthetic import actor
 from tracker.tracker import Tracker
 
@@ -62,6 +62,8 @@ def main() -> int:
                     f"  pose {pose}  max rotation {ev.max_rotation:4.1f}  frames {ev.frames}"
                     f"  wrong markers {ev.wrong_markers}{extra}"
                 )
+    overall, worst = evaluate_video("turn15", ".mp4")
+    print(f"  turn15 through an mp4v video (lossy), 3d: {overall:.1f} (worst FAP {worst:.1f})")
     print(f"\n(expression FAPs: {', '.join(map(str, EXPRESSION_FAPS))})")
     return 0
 

@@ -80,3 +80,28 @@ def evaluate(name: str, method: str = "3d", the_actor: SyntheticActor | None = N
         seconds,
         tracked,
     )
+
+
+def evaluate_video(name: str, suffix: str = ".mp4", method: str = "3d") -> tuple[float, float]:
+    """The performance written as a video (``.mp4``: lossy mp4v; ``.mkv``: lossless FFV1), read back
+    through OpenCV and tracked: (RMS over the expression FAPs, worst FAP's RMS), in FAPU."""
+    import tempfile
+    from pathlib import Path
+
+    from .sources import open_source
+
+    a = actor(f"synthetic:{name}")
+    with tempfile.TemporaryDirectory() as folder:
+        path = str(Path(folder) / f"take{suffix}")
+        a.write(path)
+        source = open_source(path)
+        tracker = Tracker(fps=source.fps, method=method)
+        errors = []
+        for i, image in source:
+            result = tracker.track(image, i)
+            if result is not None:
+                truth = a.truth(i)
+                errors.append([result.faps[f] - truth.faps[f] for f in EXPRESSION_FAPS])
+        source.close()
+    e = np.array(errors)
+    return float(np.sqrt((e**2).mean())), float(np.sqrt((e**2).mean(0)).max())
