@@ -73,3 +73,16 @@ def test_84_feature_points():
     assert [sizes[g] for g in range(2, 12)] == [14, 14, 6, 4, 4, 1, 10, 15, 10, 6]
     assert FEATURE_POINTS["2.1"].moved_by == (3, 14, 15)
     assert FEATURE_POINTS["9.15"].moved_by == ()
+
+
+def test_every_package_is_in_the_distribution():
+    """pyproject lists its packages by hand (PyPI has unrelated ones named tracker and conformance):
+    a new subpackage must be added there, or a plain (non-editable) install lacks it."""
+    line = re.search(r"^packages = \[(.*)\]$", (ROOT / "pyproject.toml").read_text(), re.M).group(1)
+    listed = set(re.findall(r'"([^"]+)"', line))
+    found = {
+        ".".join(p.parent.relative_to(ROOT).parts)
+        for top in ("fap", "tracker", "players", "conformance")
+        for p in (ROOT / top).rglob("__init__.py")
+    }
+    assert found == listed
