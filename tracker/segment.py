@@ -63,15 +63,10 @@ def find_blobs(
     high: np.ndarray,
     accept: Acceptance,
     wanted: int | None = None,
-    single_area: float | None = None,
-    predictions: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Acceptable blobs in ``box``, as rows (x, y, area, width, height) in frame coordinates, in the
-    order sampling found them; sampling stops once ``wanted`` are found (None: all).
-
-    Two markers that touch in the image make one cluster. Given the area of one marker and where the
-    markers are expected, a cluster over 1.6 marker areas with several expected markers on it is split
-    between them (each pixel to the nearest, two rounds of k-means)."""
+    """Acceptable blobs in one region ``box`` (the whole frame, when the face is being located), as rows
+    (x, y, area, width, height) in frame coordinates, in the order adaptive sampling found them; it stops
+    once ``wanted`` are found (None: all). Tracking scans all its regions at once (:class:`RegionScan`)."""
     if box.empty:
         return _NONE
     mask = threshold(frame[box.y0 : box.y1, box.x0 : box.x1], low, high)
@@ -83,29 +78,18 @@ def find_blobs(
     seen = np.zeros(n, bool)
     seen[0] = True
     order: list[int] = []
-    extra: list[np.ndarray] = []
-    count = 0
     for level, stride in enumerate(STRIDES):
         grid = labels[::stride, ::stride]
         if level:  # skip the samples the coarser grid already visited
             grid = grid.copy()
             grid[::2, ::2] = 0
         hits = np.unique(grid)
-        for label in hits[~seen[hits]]:
-            seen[label] = True
-            if single_area is not None and predictions is not None and stats[label, 4] > 1.6 * single_area:
-                parts = split_cluster(labels, int(label), stats[label], predictions - (box.x0, box.y0))
-                if len(parts):
-                    extra.append(parts + (box.x0, box.y0, 0, 0, 0))
-                    count += len(parts)
-                    continue
-            if good[label]:
-                order.append(int(label))
-                count += 1
-        if wanted is not None and count >= wanted:
+        fresh = hits[~seen[hits]]
+        seen[fresh] = True
+        order.extend(int(label) for label in fresh if good[label])
+        if wanted is not None and len(order) >= wanted:
             break
-    found = blobs[order]
-    return np.concatenate([found, *extra]) if extra else found
+    return blobs[order]
 
 
 _NONE = np.zeros((0, 5))
