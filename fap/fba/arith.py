@@ -169,8 +169,7 @@ class ArithDecoder:
         self._shift_in(16)  # the code register's first 16 bits, destuffed like every other
 
     def _shift_in(self, n: int) -> None:
-        # The same destuffed read as in _renormalise, which keeps its own inline copy: it is the
-        # decoder's hottest loop and a method call per bit would cost a third of its speed.
+        """The next n destuffed bits into the code register (zero runs counted, stuffed 1s dropped)."""
         data, nbytes, pos, zeros, code = self.data, self.nbytes, self.pos, self.zeros, self.code
         for _ in range(n):
             if zeros == ZERO_RUN:
@@ -205,30 +204,11 @@ class ArithDecoder:
 
     def _renormalise(self, low: int, high: int) -> None:
         code, pos, data = self.code, self.pos, self.data
-        if pos + 32 <= self.safe:
-            # The usual case: at most 31 shifts, all within bits that hold no stuffing. The same shifts
-            # as the loop below without its stuffing bookkeeping (kept inline: the hottest loop of all).
-            while True:
-                if high < Q2:
-                    pass
-                elif low >= Q2:
-                    low -= Q2
-                    high -= Q2
-                    code -= Q2
-                elif low >= Q1 and high < Q3:
-                    low -= Q1
-                    high -= Q1
-                    code -= Q1
-                else:
-                    break
-                low <<= 1
-                high = (high << 1) | 1
-                code = (code << 1) | ((data[pos >> 3] >> (7 - (pos & 7))) & 1)
-                pos += 1
-            self.low, self.high, self.code, self.pos, self.zeros = low, high, code, pos, None
-            return
-        zeros = self._zeros_before(pos) if self.zeros is None else self.zeros
-        nbytes = self.nbytes
+        # The usual case: at most 31 shifts, all before the segment's first zero byte, so no stuffed bit
+        # can come: the bits are read inline (the decoder's hottest loop). Otherwise through _shift_in.
+        fast = pos + 32 <= self.safe
+        if not fast and self.zeros is None:
+            self.zeros = self._zeros_before(pos)
         while True:
             if high < Q2:
                 pass
@@ -244,21 +224,16 @@ class ArithDecoder:
                 break
             low <<= 1
             high = (high << 1) | 1
-            if zeros == ZERO_RUN:
-                byte = pos >> 3
-                if (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0:
-                    pos += 1  # the stuffed 1: dropped
-                    zeros = 0
-                elif self.violation is None:
-                    # No stuffed 1. Inside the segment that is an error; in the look-ahead past its end
-                    # (a start code can follow a segment) it is the next field's data. finish() tells.
-                    self.violation = pos
-            byte = pos >> 3
-            b = (data[byte] >> (7 - (pos & 7))) & 1 if byte < nbytes else 0
-            pos += 1
-            zeros = 0 if b else zeros + 1
-            code = (code << 1) | b
-        self.low, self.high, self.code, self.pos, self.zeros = low, high, code, pos, zeros
+            if fast:
+                code = (code << 1) | ((data[pos >> 3] >> (7 - (pos & 7))) & 1)
+                pos += 1
+            else:
+                self.code, self.pos = code, pos
+                self._shift_in(1)
+                code, pos = self.code, self.pos
+        self.low, self.high, self.code, self.pos = low, high, code, pos
+        if fast:
+            self.zeros = None  # not counted on the fast path; recounted if the slow one is needed
 
     def intra(self, n: int) -> int:
         """A symbol 0..n-1 from a uniform model."""
