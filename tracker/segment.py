@@ -155,7 +155,6 @@ class RegionScan:
         self.origin = np.array([x0, y0])
         self.labels, self.stats, self.n = labels, stats, n
         self.blobs = np.column_stack([centroids + self.origin, stats[:, 4], stats[:, 2], stats[:, 3]])
-        self.good = accept.ok(self.blobs)
         never = len(STRIDES)
         level = np.full(n, never)
         wanted = stats[:, 4] >= accept.min_area  # clusters too small to be markers need not be found

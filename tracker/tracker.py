@@ -112,7 +112,10 @@ class Tracker:
         self._last_disp = np.zeros((14, 2))
         self._pose_guess = None
         self._last_pose = (0.0, 0.0, 0.0)
-        self._h_prev = None
+        # The reference quad's homography to initialisation space, and this frame's markers mapped by
+        # it (None until _follow maps them): the seed's correction and the search for lost markers share it.
+        self._homography: np.ndarray | None = None
+        self._mapped: np.ndarray | None = None
         self._mask: np.ndarray | None = None
 
     # ------------------------------------------------------------------------------------ public
@@ -260,6 +263,7 @@ class Tracker:
 
     def _follow(self, frame: np.ndarray) -> tuple[np.ndarray, list[Box]]:
         pred = self.pos + self.vel
+        self._mapped = None
         boxes = self._regions(pred)
         if self._mask is None or self._mask.shape != frame.shape[:2]:
             self._mask = np.zeros(frame.shape[:2], np.uint8)
@@ -297,6 +301,7 @@ class Tracker:
                 new[_REF].astype(np.float32), self.neutral_px[_REF].astype(np.float32)
             )
             mapped = cv2.perspectiveTransform(new.reshape(-1, 1, 2), h).reshape(-1, 2)
+            self._homography, self._mapped = h, mapped
             swapped = found & self._out_of_order(mapped)
             if swapped.any():  # never take a swap silently: those markers count as lost this frame
                 found &= ~swapped
@@ -368,14 +373,15 @@ class Tracker:
         return disp, (pitch, yaw, roll)
 
     def _measure_homography(self, found: np.ndarray):
-        if found[_REF].all():
-            h = cv2.getPerspectiveTransform(
-                self.pos[_REF].astype(np.float32), self.neutral_px[_REF].astype(np.float32)
-            )
-            self._h_prev = h
-        else:
-            h = self._h_prev if self._h_prev is not None else np.eye(3)
-        mapped = cv2.perspectiveTransform(self.pos.reshape(-1, 1, 2), h).reshape(-1, 2)
+        """Lost markers' displacements are replaced by the caller, so only found ones matter here."""
+        mapped, h = self._mapped, self._homography
+        if mapped is None:  # no mapping this frame: references lost, or the face just located again
+            if found[_REF].all():
+                h = self._homography = cv2.getPerspectiveTransform(
+                    self.pos[_REF].astype(np.float32), self.neutral_px[_REF].astype(np.float32)
+                )
+            h = h if h is not None else np.eye(3)
+            mapped = cv2.perspectiveTransform(self.pos.reshape(-1, 1, 2), h).reshape(-1, 2)
         disp = (mapped - self.neutral_px) * np.array([1, -1])
         pose = self._pose_from_homography(np.linalg.inv(h))
         return disp, pose
@@ -409,8 +415,9 @@ def _fit_layout(expected: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.n
     d = np.sqrt(((expected[:, None] - expected[None]) ** 2).sum(2)) + np.eye(len(expected)) * 1e9
     spacing = float(np.median(d.min(1)))  # typical distance to the nearest marker
     gate = 2.0 * spacing * scale
+    same = np.zeros(len(expected), int)  # one group: any marker may take any blob
     for _ in range(8):
-        match = _assign(fitted, pts, gate)
+        match = _assign_all(fitted, same, pts, np.zeros(len(pts), int), [gate])
         ok = match >= 0
         if ok.sum() < 3:
             break
@@ -419,7 +426,7 @@ def _fit_layout(expected: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.n
             break
         fitted = expected @ m[:, :2].T + m[:, 2]
         gate = max(0.45 * spacing * math.hypot(m[0, 0], m[1, 0]), 2.0)
-    return _assign(fitted, pts, gate), fitted
+    return _assign_all(fitted, same, pts, np.zeros(len(pts), int), [gate]), fitted
 
 
 def _same_turn(quad: np.ndarray, neutral: np.ndarray) -> bool:
@@ -455,29 +462,6 @@ def _assign_all(
         if match[i] < 0 and j not in taken:
             match[i] = j
             taken.add(j)
-    return match
-
-
-def _assign(pred: np.ndarray, pts: np.ndarray, gate: float) -> np.ndarray:
-    """One-to-one matching of predictions to points, nearest pairs first, within ``gate`` pixels.
-    Returns, per prediction, the index of its point or -1."""
-    match = np.full(len(pred), -1)
-    if len(pts) == 0:
-        return match
-    d = np.sqrt(((pred[:, None, :] - pts[None, :, :]) ** 2).sum(2))
-    if len(pred) == 1:
-        j = int(d[0].argmin())
-        if d[0, j] <= gate:
-            match[0] = j
-        return match
-    taken = np.zeros(len(pts), bool)
-    for flat in np.argsort(d, axis=None):
-        i, j = divmod(int(flat), len(pts))
-        if d[i, j] > gate:
-            break
-        if match[i] < 0 and not taken[j]:
-            match[i] = j
-            taken[j] = True
     return match
 
 
