@@ -86,9 +86,10 @@ class MorphPlayer(Player):
     def _px(pts: np.ndarray) -> np.ndarray:
         return np.stack([pts[:, 0], -pts[:, 1]], axis=1)  # model units are pixels with y up
 
-    def node_displacements(self, frame: Frame) -> np.ndarray:
-        """The warp at the grid nodes: where each destination node takes its colour from, minus itself."""
-        dst_p, dst_q = self._lines(self.points(frame))
+    def node_displacements(self, frame: Frame, points: np.ndarray | None = None) -> np.ndarray:
+        """The warp at the grid nodes: where each destination node takes its colour from, minus itself
+        (``points``: the frame's feature points, when the caller has them already)."""
+        dst_p, dst_q = self._lines(self.points(frame) if points is None else points)
         return self._field(dst_p, dst_q).reshape(self.nodes.shape)
 
     def _field(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -115,7 +116,8 @@ class MorphPlayer(Player):
         return np.stack([np.bincount(node, ws * dx, n) / den, np.bincount(node, ws * dy, n) / den], axis=1)
 
     def render(self, frame: Frame) -> np.ndarray:
-        disp = self.node_displacements(frame).astype(np.float32)
+        points = self.points(frame)
+        disp = self.node_displacements(frame, points).astype(np.float32)
         x0, y0, x1, y1 = self.box
         dense = cv2.resize(disp, (x1 - x0 + 1, y1 - y0 + 1), interpolation=cv2.INTER_LINEAR)
         out = self.image.copy()
@@ -123,8 +125,7 @@ class MorphPlayer(Player):
         out[y0 : y1 + 1, x0 : x1 + 1] = cv2.remap(
             self.image, mapping, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
         )
-        pts = self._px(self.points(frame))
-        mouth = pts[self.mouth_rows]
+        mouth = self._px(points)[self.mouth_rows]
         if np.linalg.norm(mouth[2] - mouth[6]) > 1.0:  # the inner lips 2.2 and 2.3 apart: an open mouth
             cv2.fillPoly(out, [np.round(_smooth(mouth) * 16).astype(np.int32)], (60, 20, 25), cv2.LINE_AA, 4)
         if self.out_size != (out.shape[1], out.shape[0]):
