@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from ..errors import FapError
-from ..fba.encoder import FbaEncoder, rate_code
+from ..fba.encoder import FbaEncoder, representable_rate
 from ..formats import FORMATS
 from ..formats.fdp_files import write_visage_fdp
 from ..frame import FapSequence
@@ -139,18 +139,19 @@ def _format_for(path: str) -> str:
     return "fba"  # a .fap name gets the bitstream (readers sniff it from its content)
 
 
+def _interval(args, fps: float) -> int | None:
+    """--intra-interval (seconds) in frames; 0 or less: I-planes only where the encoder needs them."""
+    return max(1, round(args.intra_interval * fps)) if args.intra_interval > 0 else None
+
+
 class _FbaSink:
     """The bitstream, frame by frame: to stdout (flushed every frame for a live source) or to a
     temporary file renamed into place when the stream has ended (so a file is never half written)."""
 
     def __init__(self, args, fps: float, to_stdout: bool, live: bool) -> None:
-        try:
-            rate_code(fps)
-            rate = fps
-        except FapError:
-            rate = round(fps * 16) / 16  # the bitstream carries the rate in 1/16 fps
-        interval = max(1, round(args.intra_interval * fps)) if args.intra_interval > 0 else None
-        self.encoder = FbaEncoder(fap_quant=args.fap_quant, frame_rate=rate, intra_interval=interval)
+        self.encoder = FbaEncoder(
+            fap_quant=args.fap_quant, frame_rate=representable_rate(fps), intra_interval=_interval(args, fps)
+        )
         self.live = live
         self.bytes = 0
         if to_stdout:
@@ -200,11 +201,7 @@ class _Live:
         if self.senders is None:
             fdp = write_visage_fdp(tracker.conformation, name="performer") if tracker.ready else None
             if self.args.wire == "fba":
-                interval = (
-                    max(1, round(self.args.intra_interval * self.fps))
-                    if self.args.intra_interval > 0
-                    else None
-                )
+                interval = _interval(self.args, self.fps)
                 self.stream = LiveStream(self.fps, fap_quant=self.args.fap_quant, intra_interval=interval)
                 self.senders = open_sender(self.endpoints, fdp)
             elif self.args.wire == "vreng":

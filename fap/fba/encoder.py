@@ -57,6 +57,15 @@ def rate_code(fps: float) -> tuple[int, int, int]:
     )
 
 
+def representable_rate(fps: float) -> float:
+    """``fps`` if the bitstream can carry it, else the nearest 1/16 fps (a camera's 29.85, say)."""
+    try:
+        rate_code(fps)
+        return fps
+    except FapValueError:
+        return round(fps * 16) / 16
+
+
 class FbaEncoder:
     """Frame-by-frame encoder. ``encode(frame)`` returns the whole bytes ready so far; ``flush()`` makes
     everything written decodable (stuffing + plane start code); ``close()`` ends the stream.

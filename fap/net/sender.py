@@ -18,7 +18,7 @@ import socket
 from collections import deque
 
 from ..errors import FapError
-from ..fba.encoder import FbaEncoder, rate_code
+from ..fba.encoder import FbaEncoder, representable_rate
 from ..fba.tables import END_CODE, OBJECT_START_CODE, PLANE_START_CODE
 from ..frame import Frame
 from .urls import Endpoint, bound_socket
@@ -34,20 +34,16 @@ class LiveStream:
     """Frames in, chunks out: ``(bytes, is_intra)`` per frame."""
 
     def __init__(self, fps: float, *, fap_quant: int = 1, intra_interval: int | None = None) -> None:
-        try:
-            rate_code(fps)
-        except FapError:
-            fps = round(fps * 16) / 16
         self.encoder = FbaEncoder(
-            fap_quant=fap_quant, frame_rate=fps, intra_interval=intra_interval or max(1, round(fps))
+            fap_quant=fap_quant,
+            frame_rate=representable_rate(fps),
+            intra_interval=intra_interval or max(1, round(fps)),
         )
         self.encoder.w.take()  # the object start code: each sender puts its own in front
-        self.frames = 0
 
     def chunk(self, frame: Frame) -> tuple[bytes, bool]:
         before = self.encoder.intra_planes
         data = self.encoder.encode(frame) + self.encoder.flush()
-        self.frames += 1
         return data, self.encoder.intra_planes != before
 
 
