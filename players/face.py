@@ -72,29 +72,30 @@ def default_conformation() -> Conformation:
     return Conformation.from_points(default_points(), name="default face")
 
 
-def complete(conf: Conformation | None) -> Conformation:
-    """A conformation with every point the players draw: the given points kept, the missing ones from the
-    default face fitted to the given ones (scale and offset per axis, by least squares), the FAPU kept."""
+def complete_points(given: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Every point the players draw: the given points kept, the missing ones from the default face fitted
+    to the given ones (one scale, from the x and y least-squares slopes, and an offset)."""
     base = default_points()
-    if conf is None:
-        return default_conformation()
-    shared = [k for k in conf.points if k in base]
+    shared = [k for k in given if k in base]
     points = dict(base)
     if len(shared) >= 2:
         src = np.array([base[k] for k in shared])
-        dst = np.array([conf.points[k] for k in shared])
-        scale = np.ones(3)
-        offset = np.zeros(3)
-        for axis in range(3):
+        dst = np.array([given[k] for k in shared], float)
+
+        def slope(axis: int) -> float:
             a, b = src[:, axis], dst[:, axis]
-            if np.ptp(a) > 1e-9 and np.ptp(b) > 1e-9:
-                scale[axis], offset[axis] = np.polyfit(a, b, 1)
-            else:
-                scale[axis], offset[axis] = 1.0, float(np.mean(b - a))
-        # one scale for x and y keeps the face's proportions; depth keeps the default's shape
-        s = float(np.mean(scale[:2]))
-        scale = np.array([s, s, s])
-        offset = (dst - src * scale).mean(0)
-        points = {k: v * scale + offset for k, v in base.items()}
-    points.update({k: np.asarray(v, float) for k, v in conf.points.items()})
-    return Conformation(conf.fapu, points, conf.name)
+            return float(np.polyfit(a, b, 1)[0]) if np.ptp(a) > 1e-9 and np.ptp(b) > 1e-9 else 1.0
+
+        # one scale keeps the face's proportions; depth keeps the default's shape
+        s = (slope(0) + slope(1)) / 2
+        offset = (dst - src * s).mean(0)
+        points = {k: v * s + offset for k, v in base.items()}
+    points.update({k: np.asarray(v, float) for k, v in given.items()})
+    return points
+
+
+def complete(conf: Conformation | None) -> Conformation:
+    """A conformation with every point the players draw (:func:`complete_points`), its FAPU kept."""
+    if conf is None:
+        return default_conformation()
+    return Conformation(conf.fapu, complete_points(conf.points), conf.name)

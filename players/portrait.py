@@ -24,8 +24,9 @@ import numpy as np
 
 from fap.conformation import Conformation
 from fap.errors import FapError
+from fap.fapu import FAPU
 
-from .face import complete, default_points
+from .face import complete_points, default_points
 
 #: Morph lines between feature points: lips, lid edges, brows, nose, jaw and face outline (the outline
 #: lines carry head motion; the nose lines hold the middle of the face).
@@ -49,20 +50,10 @@ class Portrait:
     reach: float = 1.0
 
     def conformation(self) -> Conformation:
-        """The portrait's conformation in model units = pixels with y up (so its FAPU are in pixels)."""
-        pts = {k: np.array([v[0], -v[1], 0.0]) for k, v in self.points.items()}
-        conf = complete(Conformation.from_points(pts, fapu=_fapu_or_default(pts), name="portrait"))
-        return conf
-
-
-def _fapu_or_default(pts):
-    from fap.fapu import FAPU
-
-    try:
-        return FAPU.from_points(pts)
-    except Exception:  # noqa: BLE001 - a partial set: measure on the completed face instead
-        filled = complete(Conformation(FAPU(1, 1, 1, 1, 1), pts))
-        return FAPU.from_points(filled.points)
+        """The portrait's conformation in model units = pixels with y up (so its FAPU are in pixels),
+        completed from the default face where the file gives no point; FAPU measured on that."""
+        points = complete_points({k: np.array([v[0], -v[1], 0.0]) for k, v in self.points.items()})
+        return Conformation.from_points(points, fapu=FAPU.from_points(points), name="portrait")
 
 
 def load_portrait(path: str | Path) -> Portrait:
