@@ -2,6 +2,8 @@
 
 import cv2
 
+import fap
+
 from .test_cli import run
 
 
@@ -48,6 +50,20 @@ def test_stdin_png_frames_and_no_display(tmp_path):
     r = run("fap-play", "-", "-o", tmp_path / "frames/", input=text.encode())
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "frames").iterdir()) == ["000000.png", "000001.png"]
+    r = run(
+        "fap-play",
+        "-",
+        "-o",
+        tmp_path / "more/",
+        "--fps",
+        "50",
+        "--record",
+        tmp_path / "played.csv",
+        input=text.encode(),
+    )
+    assert r.returncode == 0, r.stderr
+    played = fap.read(tmp_path / "played.csv")  # --record keeps what was played: interpolated at 50 fps
+    assert [f.get("open_jaw") for f in played] == [300, 150, 0]
     r = run("fap-play", "-", input=text.encode())
     assert r.returncode == 1 and r.stderr.count(b"\n") == 1 and b"-o FILE.mp4" in r.stderr
     r = run("fap-play", "-", "-o", tmp_path / "x.gif", input=text.encode())

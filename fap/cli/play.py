@@ -24,7 +24,7 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def main(argv: list[str]) -> int:
-    from players import PLAYERS, available, make
+    from players import PLAYERS, available
     from players.sinks import open_sink
     from players.timeline import resample
 
@@ -62,16 +62,9 @@ def main(argv: list[str]) -> int:
     if not len(seq):
         raise FapError(f"{args.input}: no frames to play")
     conformation = None if args.no_fdp else seq.conformation
-    names = list(PLAYERS) if args.model == "all" else [args.model]
-    options = {}
-    if args.portrait:
-        from players.portrait import load_portrait
-
-        options["morph"] = {"portrait": load_portrait(args.portrait)}
-    faces = [make(n, conformation, size, **options.get(n, {})) for n in names]
+    faces = _faces(args, conformation, size)
     fps = args.fps or seq.fps
     sink = None
-    frames = 0
     played = []
     start = time.perf_counter()
     interrupted = False
@@ -80,19 +73,19 @@ def main(argv: list[str]) -> int:
         live = args.output is None
         t0 = time.monotonic()
         for t, frame in resample(seq, args.fps):
-            images = [f.render(frame) for f in faces]
+            image = _picture(faces, frame)
             if live:  # a window plays at the stream's own rate
                 delay = t0 + (t - seq.frame_time(seq.frames[0])) - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)
-            sink.write(images[0] if len(images) == 1 else np.hstack(images))
+            sink.write(image)
             played.append(frame)
-            frames += 1
     except KeyboardInterrupt:
         interrupted = True
     finally:
         if sink is not None:
             sink.close()
+    _record(args, played, fps, seq.conformation)
     if args.sheet:
         import cv2
 
@@ -106,25 +99,50 @@ def main(argv: list[str]) -> int:
     seconds = time.perf_counter() - start
     if not args.quiet:
         where = sink.path if sink is not None else "-"
+        names = ", ".join(f.name for f in faces)
         print(
-            f"fap-play: {'interrupted: ' if interrupted else ''}{frames} frames of {', '.join(names)} at"
-            f" {fps:g} fps -> {where} ({frames / seconds:,.0f} frames/s)",
+            f"fap-play: {'interrupted: ' if interrupted else ''}{len(played)} frames of {names} at"
+            f" {fps:g} fps -> {where} ({len(played) / seconds:,.0f} frames/s)",
             file=sys.stderr,
         )
     return EXIT_INTERRUPTED if interrupted else EXIT_OK
 
 
+def _faces(args, conformation, size) -> list:
+    """The faces --model asks for (all three for ``all``), the morph with --portrait's picture."""
+    from players import PLAYERS, make
+
+    names = list(PLAYERS) if args.model == "all" else [args.model]
+    options = {}
+    if args.portrait:
+        from players.portrait import load_portrait
+
+        options["morph"] = {"portrait": load_portrait(args.portrait)}
+    return [make(n, conformation, size, **options.get(n, {})) for n in names]
+
+
+def _picture(faces: list, frame) -> np.ndarray:
+    """One frame in every face, side by side."""
+    images = [f.render(frame) for f in faces]
+    return images[0] if len(images) == 1 else np.hstack(images)
+
+
+def _record(args, played: list, fps: float, conformation) -> None:
+    """--record: the frames played, written in the format its name says."""
+    if args.record:
+        from ..frame import FapSequence
+        from ..io import write
+
+        write(FapSequence(played, fps=fps, conformation=conformation), args.record)
+
+
 def _play_live(args, size) -> int:
     """Frames from the network as they arrive: each rendered at once (no resampling)."""
-    from players import PLAYERS, make
     from players.sinks import open_sink
 
-    from ..frame import FapSequence
-    from ..io import write
     from ..net.receiver import Receiver
 
     receiver = Receiver(parse_url(args.input), idle=args.idle, max_frames=args.frames)
-    names = list(PLAYERS) if args.model == "all" else [args.model]
     faces = sink = None
     played = []
     interrupted = False
@@ -133,10 +151,9 @@ def _play_live(args, size) -> int:
         for frame in receiver:
             if faces is None:  # the first frame: the conformation has arrived with the I-plane, if sent
                 conformation = None if args.no_fdp else receiver.conformation
-                faces = [make(n, conformation, size) for n in names]
+                faces = _faces(args, conformation, size)
                 sink = open_sink(args.output, receiver.fps, (size[0] * len(faces), size[1]))
-            images = [f.render(frame) for f in faces]
-            sink.write(images[0] if len(images) == 1 else np.hstack(images))
+            sink.write(_picture(faces, frame))
             played.append(frame)
     except KeyboardInterrupt:
         interrupted = True
@@ -146,8 +163,7 @@ def _play_live(args, size) -> int:
             sink.close()
         for f in faces or []:
             f.close()
-    if args.record:
-        write(FapSequence(played, fps=receiver.fps, conformation=receiver.conformation), args.record)
+    _record(args, played, receiver.fps, receiver.conformation)
     s = receiver.stats
     if not args.quiet:
         print(
