@@ -362,54 +362,33 @@ class SyntheticActor:
     def _px(self, pts: np.ndarray) -> np.ndarray:
         return np.round(pts * 16).astype(np.int32)  # 4 fractional bits for cv2's shift=4
 
+    def _on_head(self, truth: Truth, points: np.ndarray) -> np.ndarray:
+        """Head-frame points, posed and projected, as cv2's fixed-point pixels."""
+        return self._px(project(self.points_cam(truth.faps, truth.pose, points), self.k))
+
     def _draw_face(self, img: np.ndarray, truth: Truth) -> None:
-        pose, faps = truth.pose, truth.faps
+        faps, ens = truth.faps, self.fapu.unit("ENS")
         a = np.linspace(0, 2 * math.pi, 48, endpoint=False)
-        outline = np.column_stack([7.3 * np.cos(a), 1.2 + 10.5 * np.sin(a), np.full_like(a, 6.5)])
-        poly = self._px(project(self.points_cam(faps, pose, outline), self.k))
-        cv2.fillPoly(img, [poly], (150, 175, 215), cv2.LINE_AA, 4)
+
+        def ellipse(cx, cy, rx, ry, z):
+            return np.column_stack([cx + rx * np.cos(a), cy + ry * np.sin(a), np.full_like(a, z)])
+
+        aa = cv2.LINE_AA
+        cv2.fillPoly(img, [self._on_head(truth, ellipse(0, 1.2, 7.3, 10.5, 6.5))], (150, 175, 215), aa, 4)
         for side in (1, -1):
-            eye = np.column_stack(
-                [side * 3.1 + 1.2 * np.cos(a), 2.5 + 0.55 * np.sin(a), np.full_like(a, 8.4)]
-            )
-            cv2.fillPoly(
-                img,
-                [self._px(project(self.points_cam(faps, pose, eye), self.k))],
-                (235, 235, 235),
-                cv2.LINE_AA,
-                4,
-            )
-            pupil = np.column_stack(
-                [side * 3.1 + 0.45 * np.cos(a), 2.5 + 0.45 * np.sin(a), np.full_like(a, 8.5)]
-            )
-            cv2.fillPoly(
-                img,
-                [self._px(project(self.points_cam(faps, pose, pupil), self.k))],
-                (60, 40, 30),
-                cv2.LINE_AA,
-                4,
-            )
+            eye, pupil = ellipse(side * 3.1, 2.5, 1.2, 0.55, 8.4), ellipse(side * 3.1, 2.5, 0.45, 0.45, 8.5)
+            cv2.fillPoly(img, [self._on_head(truth, eye)], (235, 235, 235), aa, 4)
+            cv2.fillPoly(img, [self._on_head(truth, pupil)], (60, 40, 30), aa, 4)
             brow = np.array([[side * 1.2, 3.6, 9.0], [side * 2.9, 3.95, 8.7], [side * 4.5, 3.6, 8.1]])
-            brow[:, 1] += faps.get(31 if side > 0 else 32, 0) * self.fapu.unit("ENS") * np.array([1, 0.5, 0])
-            brow[:, 1] += faps.get(33 if side > 0 else 34, 0) * self.fapu.unit("ENS") * np.array([0, 1, 0.3])
-            pts = self._px(project(self.points_cam(faps, pose, brow), self.k))
-            cv2.polylines(img, [pts], False, (50, 60, 80), 3, cv2.LINE_AA, 4)
+            brow[:, 1] += faps.get(31 if side > 0 else 32, 0) * ens * np.array([1, 0.5, 0])
+            brow[:, 1] += faps.get(33 if side > 0 else 34, 0) * ens * np.array([0, 1, 0.3])
+            cv2.polylines(img, [self._on_head(truth, brow)], False, (50, 60, 80), 3, aa, 4)
         nose = np.array(
-            [[0.0, 2.0, 9.5], [0.0, -0.6, 11.0], [0.9, -1.4, 9.8], [-0.9, -1.4, 9.8], [0.0, -0.6, 11.0]]
+            [[0, 2.0, 9.5], [0, -0.6, 11.0], [0.9, -1.4, 9.8], [-0.9, -1.4, 9.8], [0, -0.6, 11.0]]
         )
-        cv2.polylines(
-            img,
-            [self._px(project(self.points_cam(faps, pose, nose), self.k))],
-            False,
-            (110, 130, 175),
-            2,
-            cv2.LINE_AA,
-            4,
-        )
-        markers = self.points_cam(faps, pose)
+        cv2.polylines(img, [self._on_head(truth, nose)], False, (110, 130, 175), 2, aa, 4)
         mouth = [NAMES.index(n) for n in ("ML", "MT", "MR", "MB")]
-        lips = self._px(project(markers[mouth], self.k))
-        cv2.fillPoly(img, [lips], (70, 60, 160), cv2.LINE_AA, 4)
+        cv2.fillPoly(img, [self._px(truth.markers[mouth])], (70, 60, 160), aa, 4)  # the lip markers' quad
 
     def _draw_markers(self, img: np.ndarray, truth: Truth) -> None:
         cam = self.points_cam(truth.faps, truth.pose)
