@@ -195,10 +195,10 @@ class _Live:
         self.stream = None
 
     def send(self, frame, tracker) -> None:
-        from ..net.others import VrengSender
-        from ..net.sender import LiveStream, open_sender
-
         if self.senders is None:
+            from ..net.others import VrengSender
+            from ..net.sender import LiveStream, open_sender
+
             fdp = write_visage_fdp(tracker.conformation, name="performer") if tracker.ready else None
             if self.args.wire == "fba":
                 interval = _interval(self.args, self.fps)
