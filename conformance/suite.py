@@ -467,7 +467,8 @@ def _set_bits(data: bytes, offset: int, width: int, value: int) -> bytes:
 
 
 def _faulty(base: Case, name: str, what: str, data: bytes, planes: int, violation: dict, **kw) -> Case:
-    case = Case(
+    """``base`` with one change: its first ``planes`` planes still decode; ``end=`` if not base's."""
+    return Case(
         name,
         what,
         f"{base.name} with one change: {what}",
@@ -478,7 +479,6 @@ def _faulty(base: Case, name: str, what: str, data: bytes, planes: int, violatio
         end=kw.get("end", base.end),
         violations=[violation],
     )
-    return case
 
 
 def _faults(valid: dict[str, Case]) -> list[Case]:
