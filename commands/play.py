@@ -18,6 +18,8 @@ from fap.net.receiver import Receiver
 from fap.net.urls import is_url, parse_url
 from fap.words import count
 from players import PLAYERS, available, make
+from players.export import check_mesh_target, is_mesh_target, open_mesh_sink
+from players.loaders import load_head
 from players.portrait import load_portrait
 from players.sheet import contact_sheet, key_frames
 from players.sinks import check_target, open_sink
@@ -45,7 +47,12 @@ def main(argv: list[str]) -> int:
     )
     p.add_argument("input", nargs="?", help="the stream")
     p.add_argument("--model", default="cartoon", choices=[*PLAYERS, "all"], help="the face (default cartoon)")
-    p.add_argument("-o", "--output", help="video (.mp4 .mkv .avi), PNG folder or pattern; default a window")
+    p.add_argument(
+        "-o",
+        "--output",
+        help="video (.mp4 .mkv .avi), PNG folder or pattern, or with --model waters meshes: a glTF"
+        " animation (.glb .gltf) or one mesh per frame (DIR/%%05d.obj or .ply); default a window",
+    )
     p.add_argument(
         "--fps", type=positive(), help="output frame rate (default the stream's; frames interpolated)"
     )
@@ -60,6 +67,17 @@ def main(argv: list[str]) -> int:
     )
     p.add_argument("--sheet", metavar="PNG", help="also write a contact sheet of key frames")
     p.add_argument("--portrait", metavar="JSON", help="the morph player's portrait file (default: built in)")
+    p.add_argument(
+        "--mesh",
+        metavar="HEAD",
+        help="the Waters face's mesh: a user's own head (.obj .ply .glb .gltf .off .stl, or CANDIDE-3 .wfm)",
+    )
+    p.add_argument(
+        "--mesh-points",
+        metavar="POINTS",
+        help='the --mesh head\'s feature points: .json ({"2.1": [x, y, z] or a vertex index, ...})'
+        " or an .fdp",
+    )
     p.add_argument("--no-fdp", action="store_true", help="ignore the stream's conformation: the default face")
     p.add_argument("--list", action="store_true", help="list the players and whether they can run here")
     p.add_argument("--record", metavar="FILE", help="also write the frames played (any format, by extension)")
@@ -105,7 +123,14 @@ def main(argv: list[str]) -> int:
 
 def _check_outputs(args) -> None:
     """Every output is checked before any work: a missing folder, an unknown kind, fail at once."""
-    if args.output is not None:
+    if args.mesh_points and not args.mesh:
+        raise FapError("--mesh-points gives the feature points of a --mesh head: give --mesh too")
+    if (args.mesh or is_mesh_target(args.output)) and args.model != "waters":
+        what = f"{args.output}: meshes come" if is_mesh_target(args.output) else "--mesh: a head comes"
+        raise FapError(f"{what} from the Waters face: add --model waters")
+    if is_mesh_target(args.output):
+        check_mesh_target(args.output)
+    elif args.output is not None:
         check_target(args.output)
     check_output(args.sheet, "contact sheet")
     if args.sheet and Path(args.sheet).suffix.lower() not in (".png", ".jpg", ".jpeg"):
@@ -151,12 +176,21 @@ def _play_file(args, seq) -> int:
     start = time.perf_counter()
     interrupted = False
     try:
-        sink = open_sink(
-            args.output, fps, (args.size[0] * len(faces), args.size[1]), sound=sound, start=start_sample
-        )
+        meshes = is_mesh_target(args.output)
+        if meshes:  # geometry, not pictures: nothing is rendered
+            sink = open_mesh_sink(args.output, fps, faces[0])
+        else:
+            sink = open_sink(
+                args.output, fps, (args.size[0] * len(faces), args.size[1]), sound=sound, start=start_sample
+            )
         window = args.output is None
         t0 = time.monotonic()
         for t, frame in resample(seq, args.fps):
+            if meshes:
+                sink.write(frame)
+                played.append(frame)
+                progress.show(f"frame {len(played):,}/{total:,}")
+                continue
             image = _picture(faces, frame)
             if window:  # a window plays at the stream's own rate
                 delay = t0 + (t - seq.frame_time(seq.frames[0])) - time.monotonic()
@@ -179,6 +213,8 @@ def _play_file(args, seq) -> int:
     seconds = time.perf_counter() - start
     if not args.quiet:
         where = sink.path if sink is not None else "-"
+        if getattr(sink, "report", ""):
+            where += f", {sink.report}"
         names = ", ".join(f.name for f in faces)
         with_sound = f" with {args.audio or sidecar_audio(args.input)}" if sound is not None else ""
         print(
@@ -208,6 +244,8 @@ def _faces(args, conformation, size) -> list:
     options = {}
     if args.portrait:
         options["morph"] = {"portrait": load_portrait(args.portrait)}
+    if args.mesh:
+        options["waters"] = {"mesh": load_head(args.mesh, args.mesh_points)}
     return [make(n, conformation, size, **options.get(n, {})) for n in names]
 
 
@@ -245,10 +283,18 @@ def _play_live(args) -> int:
             if faces is None:  # the first frame: the conformation has arrived with the I-plane, if sent
                 conformation = None if args.no_fdp else receiver.conformation
                 faces = _faces(args, conformation, args.size)
-                sink = open_sink(args.output, receiver.fps, (args.size[0] * len(faces), args.size[1]))
-                _picture(faces, Frame())  # a face's first picture builds its scene (Waters: ~2 s): not live
+                if is_mesh_target(args.output):
+                    sink = open_mesh_sink(args.output, receiver.fps, faces[0])
+                else:
+                    sink = open_sink(args.output, receiver.fps, (args.size[0] * len(faces), args.size[1]))
+                    _picture(faces, Frame())  # the first picture builds the scene (Waters: ~2 s): not live
                 t0, first = time.monotonic(), frame.index
             due = t0 + (frame.index - first) / receiver.fps
+            if is_mesh_target(args.output):  # every frame's geometry is kept: nothing to catch up
+                sink.write(frame, (frame.index - first) / receiver.fps)
+                played.append(frame)
+                progress.show(count(len(played), "frame"))
+                continue
             if image is not None and time.monotonic() > due + 1.0 / receiver.fps:
                 late += 1  # already a frame late: show the last picture again and catch up
             else:

@@ -1,4 +1,5 @@
-"""A user's own face meshes for the Waters player: CANDIDE-3 (``.wfm``) and Waters' classic data.
+"""A user's own face meshes for the Waters player: any mesh trimesh reads (OBJ, PLY, glTF, OFF, STL),
+CANDIDE-3 (``.wfm``) and Waters' classic data.
 
 Neither ships with the project (no licence to ship them). The layouts read here:
 
@@ -10,18 +11,23 @@ Neither ships with the project (no licence to ship them). The layouts read here:
   line followed by head ``x y z``, tail ``x y z``, and ``fs fe zone``: the origin, the insertion, the
   fall-off start and end and the zone angle in degrees).
 
-A loaded mesh gets its feature points by construction-free matching: the default face is fitted to the
-mesh's extent and each feature point goes to the nearest vertex. It has no mouth opening and no eyes of
-its own unless the mesh has them.
+A loaded mesh's feature points come from a points file (``--mesh-points``: JSON, each point's id with its
+position or a vertex index, or an ``.fdp``): the mesh is carried into the default face's frame by the
+similarity that best maps those points onto the default face's (and written out in its own frame again);
+points the file leaves out go to the nearest vertex there. Without a points file, the default face is
+fitted to the mesh's extent and every feature point goes to the nearest vertex: good for a face mask, not
+for a whole head. A user's mesh has no mouth opening and no eyes of its own unless the mesh has them.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 
 from fap.errors import FapError
+from fap.formats.fdp_files import read_conformation
 
 from .face import default_points
 from .mesh import SKIN, FaceMesh
@@ -93,18 +99,131 @@ def _check(points: np.ndarray, tris: np.ndarray, source) -> None:
         raise FapError(f"{source}: a triangle refers to a vertex that does not exist")
 
 
-def mesh_from(points: np.ndarray, tris: np.ndarray) -> FaceMesh:
-    """A FaceMesh for a user's mesh: fitted into the default face's frame; feature points: nearest vertex."""
+#: default points a face mask has no vertex for (the head's centre, the top of the skull, the ears)
+NOT_ON_A_MASK = ("7.1", "11.4", "10.1", "10.2")
+
+
+def mesh_from(points: np.ndarray, tris: np.ndarray, colours: np.ndarray | None = None) -> FaceMesh:
+    """A FaceMesh for a user's face mask: fitted to the default face's extent; feature points: the
+    nearest vertex in the picture plane."""
     fp = default_points()
-    ref = np.array([v for k, v in fp.items() if k not in ("7.1", "11.4", "10.1", "10.2")])
+    ref = np.array([v for k, v in fp.items() if k not in NOT_ON_A_MASK])
     lo, hi = points.min(0), points.max(0)
     rlo, rhi = ref.min(0), ref.max(0)
     scale = float(np.mean((rhi[:2] - rlo[:2]) / np.maximum(hi[:2] - lo[:2], 1e-9)))
-    pts = (points - (lo + hi) / 2) * scale + (rlo + rhi) / 2
+    shift = (rlo + rhi) / 2 - (lo + hi) / 2 * scale
+    pts = points * scale + shift
     feature = {}
     for pid, v in fp.items():
-        if pid in ("7.1", "11.4", "10.1", "10.2"):
-            continue
-        feature[pid] = int(np.argmin(((pts[:, :2] - v[:2]) ** 2).sum(1)))
-    colours = np.tile(SKIN, (len(pts), 1)).astype(np.uint8)
-    return FaceMesh(pts, tris, colours, feature, np.zeros(0, int), np.zeros(0, int), generated=False)
+        if pid not in NOT_ON_A_MASK:
+            feature[pid] = int(np.argmin(((pts[:, :2] - v[:2]) ** 2).sum(1)))
+    return _face_mesh(pts, tris, colours, feature, _similarity(scale, np.eye(3), shift))
+
+
+def load_head(path: str | Path, points: str | Path | None = None) -> FaceMesh:
+    """A user's head for the Waters face: the mesh file, and its feature points if a file gives them."""
+    path = Path(path)
+    if not path.is_file():
+        raise FapError(f"{path}: no such mesh file")
+    colours = None
+    if path.suffix.lower() == ".wfm":
+        vertices, tris = load_candide(path)
+    else:
+        vertices, tris, colours = _trimesh_load(path)
+    if points is None:
+        return mesh_from(vertices, tris, colours)
+    given = read_points(points, vertices)
+    ref = default_points()
+    ids = sorted(given)
+    scale, rot, shift = _fit_similarity(np.array([given[k] for k in ids]), np.array([ref[k] for k in ids]))
+    pts = vertices @ (scale * rot).T + shift
+    feature = {}
+    for pid, v in ref.items():
+        target = given[pid] @ (scale * rot).T + shift if pid in given else v
+        if pid in given or pid not in NOT_ON_A_MASK:
+            feature[pid] = int(np.argmin(((pts - target) ** 2).sum(1)))
+    return _face_mesh(pts, tris, colours, feature, _similarity(scale, rot, shift))
+
+
+def read_points(path: str | Path, vertices: np.ndarray) -> dict[str, np.ndarray]:
+    """Feature points of a user's mesh, in its own units: an ``.fdp`` file, or JSON mapping each point's
+    id ("2.1") to its position [x, y, z] or to the index of its vertex."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise FapError(f"{path}: cannot read the mesh's points ({err.strerror})") from None
+    if path.suffix.lower() == ".fdp":
+        points = read_conformation(data, source=str(path)).points
+    else:
+        try:
+            raw = json.loads(data)
+        except (ValueError, UnicodeDecodeError) as err:
+            raise FapError(f"{path}: not JSON ({err})") from None
+        if not isinstance(raw, dict):
+            raise FapError(f'{path}: expected an object of feature points, such as {{"2.1": [0, -7, 2]}}')
+        points = {}
+        for pid, value in raw.items():
+            if isinstance(value, int) and not isinstance(value, bool):
+                if not 0 <= value < len(vertices):
+                    raise FapError(f"{path}: point {pid}: vertex {value} is not in the mesh")
+                points[pid] = vertices[value]
+            else:
+                v = np.asarray(value, float) if isinstance(value, list) else None
+                if v is None or v.shape != (3,) or not np.isfinite(v).all():
+                    raise FapError(f"{path}: point {pid}: expected [x, y, z] or a vertex index: {value!r}")
+                points[pid] = v
+    unknown = sorted(set(points) - set(default_points()))
+    if unknown:
+        raise FapError(f"{path}: not feature points of the face: {', '.join(unknown)}")
+    spread = np.array(list(points.values()))
+    if len(points) < 4 or np.linalg.matrix_rank(spread - spread.mean(0), tol=1e-6 * np.abs(spread).max()) < 3:
+        raise FapError(
+            f"{path}: {len(points)} feature points given; at least four not in one plane are needed to place"
+            " the head (the eyes' corners, the nose tip 9.3 and the chin 2.1, say)"
+        )
+    return points
+
+
+def _fit_similarity(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Scale, rotation and shift that best map ``src`` onto ``dst`` (least squares, Umeyama's method)."""
+    ms, md = src.mean(0), dst.mean(0)
+    a, b = src - ms, dst - md
+    u, s, vt = np.linalg.svd(b.T @ a)
+    d = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+    rot = u @ d @ vt
+    scale = float((s * np.diag(d)).sum() / (a**2).sum())
+    return scale, rot, md - scale * rot @ ms
+
+
+def _similarity(scale: float, rot: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """The 4x4 matrix back from the working frame to the mesh's own (the inverse of x -> s R x + t)."""
+    m = np.eye(4)
+    m[:3, :3] = rot.T / scale
+    m[:3, 3] = -rot.T @ shift / scale
+    return m
+
+
+def _trimesh_load(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    import trimesh
+
+    try:
+        mesh = trimesh.load(path, force="mesh", process=False)
+    except Exception as err:  # trimesh raises many kinds (ValueError, KeyError, its own) for a bad file
+        raise FapError(f"{path}: not a mesh trimesh can read ({type(err).__name__}: {err})") from None
+    if not isinstance(mesh, trimesh.Trimesh) or not len(mesh.faces):
+        raise FapError(f"{path}: no triangles in this mesh")
+    vertices, tris = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, int)
+    _check(vertices, tris, path)
+    colours = None
+    if mesh.visual.defined:
+        colours = np.asarray(mesh.visual.to_color().vertex_colors)[:, :3]
+    return vertices, tris, colours
+
+
+def _face_mesh(pts, tris, colours, feature, to_output) -> FaceMesh:
+    if colours is None or len(colours) != len(pts):
+        colours = np.tile(SKIN, (len(pts), 1))
+    none = np.zeros(0, int)
+    colours = colours.astype(np.uint8)
+    return FaceMesh(pts, tris, colours, feature, none, none, generated=False, to_output=to_output)

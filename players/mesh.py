@@ -24,6 +24,7 @@ MOUTH_INSIDE = np.array([60, 20, 25])
 EYE_WHITE = np.array([245, 245, 240])
 IRIS = np.array([70, 110, 150])
 PUPIL = np.array([15, 15, 20])
+LID = np.array([215, 175, 150])
 
 MOUTH_Y = -4.0
 INNER_CORNER = 2.2  # |x| of the inner lip corners (2.4, 2.5)
@@ -81,6 +82,21 @@ class FaceMesh:
     lower_lip: np.ndarray  # and the lower's
     eyes: dict[str, dict] = field(default_factory=dict)  # "l" / "r": eyeball and lid geometry
     generated: bool = True  # the project's own mesh (with its mouth inside and eyes)
+    #: from the face's working frame (the default face's, in cm) to the frame meshes are written in:
+    #: metres for the project's own mesh, a user's own units and place for theirs
+    to_output: np.ndarray = field(default_factory=lambda: np.diag([0.01, 0.01, 0.01, 1.0]))
+
+
+@dataclass
+class Part:
+    """One piece of a posed head (face, mouth inside, an eyeball, a lid): vertices in the head's frame,
+    triangles, sRGB vertex colours, and its own motion inside the head (an eyeball's turn)."""
+
+    name: str
+    points: np.ndarray
+    faces: np.ndarray
+    colours: np.ndarray
+    matrix: np.ndarray = field(default_factory=lambda: np.eye(4))
 
 
 def build_face() -> FaceMesh:

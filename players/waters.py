@@ -29,7 +29,7 @@ from fap.pose import rotation
 from .base import Player
 from .deform import displacements, head_rotation
 from .face import default_points
-from .mesh import EYE_AXES, EYEBALL_RADIUS, FaceMesh, build_face, lid_patch, mouth_inside
+from .mesh import EYE_AXES, EYEBALL_RADIUS, LID, FaceMesh, Part, build_face, lid_patch, mouth_inside
 from .muscles import face_muscles, solve_contractions
 
 MOUTH_POINTS = (
@@ -56,11 +56,17 @@ CHEEK_POINTS = ("5.3", "5.4")
 GROUPS = (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS), ("eyes", CHEEK_POINTS))
 JAW_JOINT = np.array([0.0, -1.5, -1.5])  # the axis through both jaw joints runs along x through here
 BACKGROUND = (40, 60, 80)
+LID_POINTS = {"l": ("3.1", "3.3"), "r": ("3.2", "3.4")}  # upper, lower lid edge
 
 
 def _smooth(t: np.ndarray) -> np.ndarray:
     t = np.clip(t, 0, 1)
     return t * t * (3 - 2 * t)
+
+
+def _inside_share(points: np.ndarray) -> np.ndarray:
+    """How much of the jaw's rotation each point of the mouth's inside follows (its lower part)."""
+    return _smooth((-3.6 - points[:, 1]) / 0.8)
 
 
 class WatersPlayer(Player):
@@ -221,7 +227,7 @@ class WatersPlayer(Player):
             for upper in (True, False):
                 edge = eye["centre"][1] + (EYE_AXES[1] if upper else -EYE_AXES[1])
                 lp, lf = lid_patch(eye["centre"], edge, upper)
-                lids.append(add(lp, lf, np.tile(np.array([215, 175, 150], np.uint8), (len(lp), 1)))[0])
+                lids.append(add(lp, lf, np.tile(LID, (len(lp), 1)).astype(np.uint8))[0])
             eyes[side] = (ball, lids, lf)
         ip, if_, ic = mouth_inside()
         if not m.generated:
@@ -234,7 +240,7 @@ class WatersPlayer(Player):
         cam.view_angle = 15.5
         pl.render()
         self._inside_points = ip
-        self._inside_weight = _smooth((-3.6 - ip[:, 1]) / 0.8)
+        self._inside_weight = _inside_share(ip)
         self._scene = {
             "plotter": pl,
             "face": face,
@@ -244,6 +250,47 @@ class WatersPlayer(Player):
             "pixels": vtkUnsignedCharArray(),
             "to_numpy": vtk_to_numpy,
         }
+
+    def head_matrix(self, frame: Frame) -> np.ndarray:
+        """The head pose (FAPs 48-50) as a 4x4 matrix about the pivot (identity when not turned)."""
+        head = np.eye(4)
+        pitch, yaw, roll = head_rotation(frame)
+        if pitch or yaw or roll:
+            r = rotation(pitch, yaw, roll)
+            head[:3, :3] = r
+            head[:3, 3] = self.pivot - r @ self.pivot
+        return head
+
+    def eye_matrix(self, frame: Frame, side: str) -> np.ndarray:
+        """An eyeball's turn (FAPs 23-26) about its own centre, in the head's frame."""
+        v, mk = frame.values, frame.mask
+        yaw_i, pitch_i = (22, 24) if side == "l" else (23, 25)
+        r = rotation(v[pitch_i] * AU if mk[pitch_i] else 0.0, v[yaw_i] * AU if mk[yaw_i] else 0.0, 0.0)
+        centre = self.mesh.eyes[side]["centre"]
+        spin = np.eye(4)
+        spin[:3, :3] = r
+        spin[:3, 3] = centre - r @ centre
+        return spin
+
+    def parts(self, frame: Frame) -> list[Part]:
+        """The whole head's geometry for a frame, part by part, in the head's frame (apply
+        :meth:`head_matrix` for the pose): what is drawn, for meshes written out."""
+        frame = low_level(frame)
+        m = self.mesh
+        out = [Part("face", self.deform(frame), m.faces, m.colours)]
+        if m.generated:
+            ip, if_, ic = mouth_inside()
+            moved = _rotate_about(ip, JAW_JOINT, _inside_share(ip) * self.jaw_angle(frame))
+            out.append(Part("mouth", moved, if_, ic))
+        lids = self.eyelids(frame)
+        for side, eye in m.eyes.items():
+            spin = self.eye_matrix(frame, side)
+            out.append(Part(f"eye_{side}", eye["points"], eye["faces"], eye["colours"], spin))
+            for key, upper in zip(LID_POINTS[side], (True, False), strict=True):
+                lp, lf = lid_patch(eye["centre"], lids[key], upper)
+                name = f"lid_{side}_{'upper' if upper else 'lower'}"
+                out.append(Part(name, lp, lf, np.tile(LID, (len(lp), 1)).astype(np.uint8)))
+        return out
 
     def draw(self, frame: Frame) -> np.ndarray:
         if self._scene is None:
@@ -255,23 +302,13 @@ class WatersPlayer(Player):
         if sc["inside"] is not None and (angle or self._inside_moved):
             _update(sc["inside"], _rotate_about(self._inside_points, JAW_JOINT, self._inside_weight * angle))
             self._inside_moved = bool(angle)
-        head = np.eye(4)
-        pitch, yaw, roll = head_rotation(frame)
-        if pitch or yaw or roll:
-            r = rotation(pitch, yaw, roll)
-            head[:3, :3] = r
-            head[:3, 3] = self.pivot - r @ self.pivot
+        head = self.head_matrix(frame)
         lids = self.eyelids(frame)
-        v, mk = frame.values, frame.mask
         for side, (ball, (upper, lower), lid_faces) in sc["eyes"].items():
             eye = self.mesh.eyes[side]
-            yaw_i, pitch_i = (22, 24) if side == "l" else (23, 25)
-            r = rotation(v[pitch_i] * AU if mk[pitch_i] else 0.0, v[yaw_i] * AU if mk[yaw_i] else 0.0, 0.0)
-            spin = np.eye(4)
-            spin[:3, :3] = r
-            spin[:3, 3] = eye["centre"] - r @ eye["centre"]
+            spin = self.eye_matrix(frame, side)
             ball.user_matrix = head @ spin  # an eyeball turns about its centre
-            top, bottom = ("3.1", "3.3") if side == "l" else ("3.2", "3.4")
+            top, bottom = LID_POINTS[side]
             for lid, key, is_upper in ((upper, top, True), (lower, bottom, False)):
                 if self._lid_at.get(key) != lids[key]:  # rebuilt only when the lid moves
                     self._lid_at[key] = lids[key]
