@@ -1,9 +1,10 @@
 """What every player shares: built from a conformation, turns a FAP frame into an RGB image.
 
-Every frame reaches a face through :meth:`Player.render`, which turns FAPs 1 and 2 (viseme, expression)
-into low-level FAPs (:func:`fap.high_level.low_level`) once, for all three faces; the faces draw
-low-level FAPs only (:meth:`Player.draw`). The geometry helpers that take a frame (``points`` here, the
-Waters face's ``deform``) accept one with FAPs 1 and 2 as well.
+Every frame reaches a face through :meth:`Player.render`, which makes it the frame a face shows
+(:func:`fap.limits.shown`) once, for all three faces: FAPs 1 and 2 (viseme, expression) turned into
+low-level FAPs, then every FAP saturated within a real face's reach (the lids and lips stop where they
+meet). The faces draw such frames only (:meth:`Player.draw`). The geometry helpers that take a frame
+(``points`` here, the Waters face's ``deform``) accept any frame and do the same.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 
 from fap.conformation import Conformation
 from fap.frame import Frame
-from fap.high_level import low_level
+from fap.limits import shown
 from fap.pose import rotation
 
 from .deform import displacements, head_rotation
@@ -46,7 +47,7 @@ class Player(ABC):
     def points(self, frame: Frame, pose: bool = True) -> np.ndarray:
         """Every feature point (rows in ``ids`` order), moved by the frame (model units)."""
         pts = self.neutral.copy()
-        for k, d in displacements(low_level(frame), self.fapu).items():
+        for k, d in displacements(shown(frame), self.fapu).items():
             i = self.index.get(k)
             if i is not None:
                 pts[i] += d
@@ -67,11 +68,11 @@ class Player(ABC):
 
     def render(self, frame: Frame) -> np.ndarray:
         """The face showing the frame: its visemes and expressions included."""
-        return self.draw(low_level(frame))
+        return self.draw(shown(frame))
 
     @abstractmethod
     def draw(self, frame: Frame) -> np.ndarray:
-        """The face showing a frame of low-level FAPs (FAPs 1 and 2 already turned into them)."""
+        """The face showing a frame as :func:`fap.limits.shown` makes it (low-level, within reach)."""
 
     def close(self) -> None:  # noqa: B027 - most players hold nothing
         """Free what the player holds (a render window)."""

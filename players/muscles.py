@@ -147,19 +147,47 @@ def face_muscles(fp: dict[str, np.ndarray], ens: float) -> dict[str, list]:
     return {"mouth": mouth, "brows": brows, "eyes": eyes}
 
 
-def solve_contractions(jacobian: np.ndarray, residual: np.ndarray, damping: float = 1e-3) -> np.ndarray:
-    """Least-squares contractions (non-negative: a muscle only pulls) reproducing the residual
-    displacements; a small damping keeps unreachable parts from blowing up."""
+def solve_contractions(
+    jacobian: np.ndarray, residual: np.ndarray, upper: np.ndarray | None = None, damping: float = 1e-3
+) -> np.ndarray:
+    """Least-squares contractions reproducing the residual displacements, each within 0 (a muscle only
+    pulls) and its ``upper`` bound (how far it contracts before the skin would fold); a small damping
+    keeps unreachable parts from blowing up. Active set: a contraction that leaves its bounds is held at
+    the bound it crossed and the others are solved again."""
     m = jacobian.shape[1]
-    active = np.ones(m, bool)
+    upper = np.full(m, np.inf) if upper is None else np.asarray(upper, float)
     c = np.zeros(m)
-    for _ in range(m):
-        j = jacobian[:, active]
-        a = j.T @ j + damping * np.eye(j.shape[1])
-        sol = np.linalg.solve(a, j.T @ residual) if j.shape[1] else np.zeros(0)
-        c[:] = 0
-        c[active] = sol
-        if (sol >= 0).all():
+    free = np.ones(m, bool)
+    for _ in range(2 * m + 1):
+        j = jacobian[:, free]
+        target = residual - jacobian[:, ~free] @ c[~free]
+        sol = (
+            np.linalg.solve(j.T @ j + damping * np.eye(j.shape[1]), j.T @ target)
+            if j.shape[1]
+            else np.zeros(0)
+        )
+        c[free] = np.clip(sol, 0, upper[free])
+        out = (sol < 0) | (sol > upper[free])
+        if not out.any():
             break
-        active[np.flatnonzero(active)[sol < 0]] = False
+        free[np.flatnonzero(free)[out]] = False
     return c
+
+
+def fold_free_limit(field: np.ndarray, points: np.ndarray, faces: np.ndarray, most: float = 50.0) -> float:
+    """The largest contraction K for which ``points + K field`` turns no triangle over (nor by more than
+    a right angle against its neutral normal): binary search, to 1 %. ``most`` when none folds."""
+
+    def folds(k: float) -> bool:
+        q = points + k * field
+        n0 = np.cross(points[faces[:, 1]] - points[faces[:, 0]], points[faces[:, 2]] - points[faces[:, 0]])
+        n = np.cross(q[faces[:, 1]] - q[faces[:, 0]], q[faces[:, 2]] - q[faces[:, 0]])
+        return bool(((n * n0).sum(1) <= 0).any())
+
+    if not folds(most):
+        return most
+    lo, hi = 0.0, most
+    while hi - lo > 0.01 * hi:
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if folds(mid) else (mid, hi)
+    return lo

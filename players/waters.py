@@ -23,14 +23,25 @@ from fap.conformation import Conformation
 from fap.errors import FapError
 from fap.fapu import AU
 from fap.frame import Frame
-from fap.high_level import low_level
+from fap.limits import shown
 from fap.pose import rotation
 
 from .base import Player
 from .deform import displacements, head_rotation
 from .face import default_points
-from .mesh import EYE_AXES, EYEBALL_RADIUS, LID, FaceMesh, Part, build_face, lid_patch, mouth_inside
-from .muscles import face_muscles, solve_contractions
+from .mesh import (
+    EYE_AXES,
+    EYEBALL_RADIUS,
+    INNER_CORNER,
+    LID,
+    MOUTH_Y,
+    FaceMesh,
+    Part,
+    build_face,
+    lid_patch,
+    mouth_inside,
+)
+from .muscles import face_muscles, fold_free_limit, solve_contractions
 
 MOUTH_POINTS = (
     "8.1",
@@ -102,6 +113,21 @@ class WatersPlayer(Player):
                     tie.append((v, p - m.points[v]))
                 self._ties[mu.name] = tie
         self.jaw_weight = self._jaw_weights()
+        f = m.faces
+        self._normals = np.cross(m.points[f[:, 1]] - m.points[f[:, 0]], m.points[f[:, 2]] - m.points[f[:, 0]])
+        area = np.linalg.norm(self._normals, axis=1)
+        self._solid = area > 0.05 * np.median(area)
+        # How far each muscle contracts: 90 % of the contraction that would first turn a triangle of the
+        # neutral mesh over (a real muscle stops short of folding its skin).
+        self._upper = {
+            group: np.array(
+                [
+                    0.9 * fold_free_limit(mu.field(m.points, *self._ends(mu, m.points)), m.points, m.faces)
+                    for mu in muscles
+                ]
+            )
+            for group, muscles in self.muscles.items()
+        }
         self._rows = {name: np.array([m.feature[k] for k in pts]) for name, pts in GROUPS}
         self._scene = None
         # the mouth's inside: its points and how much each follows the jaw (made with the scene)
@@ -117,21 +143,34 @@ class WatersPlayer(Player):
         m = self.mesh
         x, y = np.abs(m.points[:, 0]), m.points[:, 1]
         below = _smooth((-3.4 - y) / 0.6)  # 0 above the mouth, 1 from the lip line down
+        # The upper lip stays with the skull: above the lip line, nothing between the mouth corners follows
+        # the jaw (its rows would otherwise sink past the lip line and fold).
+        upper = y > MOUTH_Y
+        below[upper] *= _smooth((x[upper] - INNER_CORNER) / 0.6)
         below[m.lower_lip] = 1.0
         below[m.upper_lip] = 0.0
         across = 1 - _smooth((x - 2.6) / 3.6)  # fading across the cheeks from the mouth corners
         low = _smooth((-5.2 - y) / 2.0)  # the jaw line itself moves with the jaw
         w = below * np.maximum(across, low)
-        w[m.feature["2.1"]] = 1.0  # the chin goes with the jaw, whatever the mesh
+        # The corners stay half way, as the players' face model has it, and the skin beside them eases
+        # toward that (a corner held among neighbours that follow the jaw fully would be folded over).
         corners = [m.feature[k] for k in ("2.4", "2.5", "8.3", "8.4")]
-        w[corners] = 0.5  # the corners stay half way, as the players' face model has it
+        near = np.min([np.hypot(*(m.points[:, :2] - m.points[c, :2]).T) for c in corners], axis=0)
+        ease = _smooth(near / 1.2)
+        free = x > INNER_CORNER + 1e-6  # beside the mouth only: between the corners the lips rule
+        free[m.lower_lip] = free[m.upper_lip] = False
+        w[free] = 0.5 + (w[free] - 0.5) * ease[free]
+        # and above the lip line no more than the corner's half, less with height
+        w[upper] = np.minimum(w[upper], 0.5 * (1 - _smooth((y[upper] - MOUTH_Y) / 0.8)))
+        w[corners] = 0.5
+        w[m.feature["2.1"]] = 1.0  # the chin goes with the jaw, whatever the mesh
         return w
 
     # ------------------------------------------------------------------------------ deformation
 
     def jaw_angle(self, frame: Frame) -> float:
         """The rotation (radians) that lowers 2.1 by exactly open_jaw x MNS0 / 1024."""
-        frame = low_level(frame)  # a viseme's jaw too
+        frame = shown(frame)  # a viseme's jaw too
         if not frame.mask[2] or not frame.values[2]:
             return 0.0
         drop = self.fapu.to_model("open_jaw", frame.values[2])
@@ -148,7 +187,7 @@ class WatersPlayer(Player):
 
     def deform(self, frame: Frame) -> np.ndarray:
         """The face mesh's vertices for a frame (head pose not applied)."""
-        frame = low_level(frame)  # visemes and expressions as low-level FAPs (the same frame if none)
+        frame = shown(frame)  # visemes and expressions as low-level FAPs (the same frame if none)
         angle = self.jaw_angle(frame)
         self._jaw_now = bool(angle)
         pts = self._rotate_jaw(self.mesh.points, angle)
@@ -174,19 +213,41 @@ class WatersPlayer(Player):
                 )
                 if not (group == "mouth" and self._jaw_now):  # the brows, or a closed jaw: fixed
                     self._jacobians[group] = jac
-            c = solve_contractions(jac, residual)
+            c = solve_contractions(jac, residual, self._upper[group])
             for mu, e, k in zip(muscles, ends, c, strict=True):
                 if k > 1e-9:
                     total += k * mu.field(base, *e)
                     self.contractions[mu.name] = float(k)
+        if not total.any():
+            return base
+        # Each muscle alone stops short of folding the skin; together they still may (two lip muscles
+        # pulling one fold of lip). Then all give way by the same factor, the largest that folds nothing
+        # the jaw had not (the saturation of a real face, not a crease).
+        if (self.folded(base + total) & ~self.folded(base)).any():
+            lo, hi = 0.0, 1.0
+            for _ in range(8):
+                mid = (lo + hi) / 2
+                lo, hi = (
+                    (lo, mid) if (self.folded(base + mid * total) & ~self.folded(base)).any() else (mid, hi)
+                )
+            total *= lo
+            self.contractions = {k: v * lo for k, v in self.contractions.items()}
         return base + total
+
+    def folded(self, points: np.ndarray) -> np.ndarray:
+        """Which triangles of the face are turned over (more than a right angle) against the neutral
+        mesh. Slivers on the outline (under 5 % of the median area, seen edge-on) are not counted: their
+        normals are numerical noise."""
+        f = self.mesh.faces
+        n = np.cross(points[f[:, 1]] - points[f[:, 0]], points[f[:, 2]] - points[f[:, 0]])
+        return ((n * self._normals).sum(1) <= 0) & self._solid
 
     def _ends(self, mu, pts: np.ndarray) -> list[np.ndarray]:
         return [pts[v] + off for v, off in self._ties[mu.name]]
 
     def eyelids(self, frame: Frame) -> dict[str, float]:
         """Heights of the lid edges: 3.1 / 3.2 (upper), 3.3 / 3.4 (lower), moved by FAPs 19-22."""
-        d = displacements(low_level(frame), self.fapu)
+        d = displacements(shown(frame), self.fapu)
         return {k: float(self.fp[k][1] + (d[k][1] if k in d else 0.0)) for k in ("3.1", "3.2", "3.3", "3.4")}
 
     # ------------------------------------------------------------------------------ rendering
@@ -275,7 +336,7 @@ class WatersPlayer(Player):
     def parts(self, frame: Frame) -> list[Part]:
         """The whole head's geometry for a frame, part by part, in the head's frame (apply
         :meth:`head_matrix` for the pose): what is drawn, for meshes written out."""
-        frame = low_level(frame)
+        frame = shown(frame)
         m = self.mesh
         out = [Part("face", self.deform(frame), m.faces, m.colours)]
         if m.generated:

@@ -11,7 +11,7 @@ from fap import Frame
 from fap.errors import FapError
 from players import PLAYERS, available, make
 from players.cartoon import LAYERS, CartoonPlayer
-from players.deform import TRANSLATIONS
+from players.deform import TRANSLATIONS, displacements
 from players.face import default_conformation
 from players.loaders import load_candide, load_waters, mesh_from
 from players.morph import MorphPlayer
@@ -56,9 +56,11 @@ def test_cartoon_control_points_move_by_exactly_fap_times_fapu():
     for i, point, direction in TRANSLATIONS:
         if direction[2] or point not in p.index:
             continue
-        frame = Frame.from_faps({i + 1: 200})
+        # lips closing onto a closed mouth stop at contact (fap.limits): those are moved apart instead
+        value = -200 if i + 1 in (4, 5, 8, 9, 10, 11) else 200
+        frame = Frame.from_faps({i + 1: value})
         moved = p.control_points(frame, pose=False)[p.index[point]] - p.neutral[p.index[point]]
-        want = 200 * p.fapu.scale(i + 1) * direction
+        want = value * p.fapu.scale(i + 1) * direction
         assert np.allclose(moved, want, atol=1e-12), (i + 1, point)
     chin = p.control_points(Frame.from_faps({3: 512}), pose=False)
     assert chin[p.index["2.1"], 1] - p.neutral[p.index["2.1"], 1] == pytest.approx(-0.5 * p.fapu.MNS0)
@@ -126,8 +128,15 @@ def test_morph_is_continuous_across_a_radius():
     assert steps.max() < 0.01 and field[-1, 1] == 0  # no jump at the edge; nothing beyond it
 
 
-def folded_cells(p, faps) -> int:
-    grid = p.nodes + p.node_displacements(Frame.from_faps(faps))
+def folded_cells(p, faps, saturated=True) -> int:
+    frame = Frame.from_faps(faps)
+    points = None
+    if not saturated:  # the feature points moved by the raw values, as no player does
+        points = p.neutral.copy()
+        for k, d in displacements(frame, p.fapu).items():
+            if k in p.index:
+                points[p.index[k]] += d
+    grid = p.nodes + p.node_displacements(frame, points)
     u, v = grid[:-1, 1:] - grid[:-1, :-1], grid[1:, :-1] - grid[:-1, :-1]
     return int((u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0] <= 0).sum())
 
@@ -146,7 +155,10 @@ def test_morph_no_cell_folds_up_to_the_stated_limit():
     for _ in range(40):
         faps = {f: float(rng.uniform(-100, 100)) for f in TRACKED} | {3: float(rng.uniform(0, 150))}
         assert folded_cells(p, faps) == 0
-    assert folded_cells(p, {53: 1000}) > 0  # beyond the limits it can fold: the limits are real
+    # beyond the limits the grid can fold (the limits are real); a face is never asked that far: every
+    # FAP is saturated within a real face's reach first (fap.limits)
+    assert folded_cells(p, {53: 1000}, saturated=False) > 0
+    assert folded_cells(p, {53: 1000}) == 0
 
 
 # ----------------------------------------------------------------------------------------- waters

@@ -1,0 +1,97 @@
+"""Every FAP within a real face's reach: the saturation all faces see, and the Waters mesh never folding."""
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fap.frame import Frame
+from fap.io import read
+from fap.limits import KNEE, REACH, saturate, shown, soft_limit
+from fap.table import FAPS
+from players.waters import WatersPlayer
+
+CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "corpus"
+CONTACT = {4, 5, 8, 9, 10, 11, 19, 20, 21, 22}  # lips and lids: they stop where they meet
+
+
+def test_the_knee_is_the_identity_then_approaches_the_reach_smoothly():
+    low, high = np.array([-100.0]), np.array([400.0])
+    x = np.linspace(-1000, 3000, 40001)
+    y = soft_limit(x, np.full_like(x, low), np.full_like(x, high))
+    inside = (x >= KNEE * low) & (x <= KNEE * high)
+    assert np.array_equal(y[inside], x[inside])
+    assert (y <= high).all() and (y >= low).all() and (np.diff(y) >= 0).all()
+    slope = np.diff(y) / np.diff(x)
+    assert np.abs(np.diff(slope)).max() < 0.01  # curvature only: a kink would jump the slope by ~1
+
+
+def test_lids_and_lips_stop_where_they_meet():
+    assert saturate(Frame.from_faps({19: 2048.0}))[19] == 1024.0
+    both = saturate(Frame.from_faps({19: 800.0, 21: 800.0}))
+    assert (both[19], both[21]) == (512.0, 512.0)
+    pressed = saturate(Frame.from_faps({4: 200.0, 5: 300.0}))
+    assert (pressed[4], pressed[5]) == (-50.0, 50.0)  # they meet half way
+    apart = Frame.from_faps({3: 600.0, 4: 200.0, 5: 300.0})
+    assert saturate(apart) is apart  # the open jaw leaves them room
+    assert saturate(Frame.from_faps({3: -500.0}))[3] == REACH[3][0]  # the teeth stop the jaw
+
+
+def test_a_shown_frame_is_saturated_once():
+    f = shown(Frame.from_faps({31: 5000.0}))
+    assert shown(f) is f and f[31] <= REACH[31][1]
+
+
+@pytest.mark.skipif(not CORPUS.is_dir(), reason="../shared/corpus/ is absent")
+def test_other_tools_streams_pass_within_reach():
+    """Every frame of every stream in the corpus is within reach: only lids and lips that overlap are
+    changed (visage|SDK's headmotion_long closes a lid to 2,009, twice over)."""
+    seen = 0
+    for path in sorted(CORPUS.rglob("*")):
+        if path.suffix not in (".fap", ".fba"):
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the corpus's own quirks are other tests' business
+            seq = read(path)
+        for frame in seq:
+            seen += 1
+            out = saturate(frame)
+            changed = {n + 1 for n in np.flatnonzero(out.values != frame.values)}
+            assert changed <= CONTACT, (path.name, frame.index, changed)
+    assert seen > 2000
+
+
+@pytest.fixture(scope="module")
+def waters():
+    return WatersPlayer()
+
+
+def test_no_fap_at_its_range_limits_folds_the_waters_face(waters):
+    """The bitstream's whole default range, each FAP alone (head rotations are rigid)."""
+    for spec in FAPS:
+        if spec.high_level:
+            continue
+        limit = spec.i_range * spec.quant_step
+        for value in (-limit, -limit / 4, limit / 4, limit):
+            folded = waters.folded(waters.deform(Frame.from_faps({spec.number: value})))
+            assert not folded.any(), (spec.label, value, int(folded.sum()))
+
+
+def test_random_frames_over_the_whole_range_fold_nothing(waters):
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        faps = {
+            s.number: rng.uniform(-1, 1) * s.i_range * s.quant_step
+            for s in FAPS
+            if not s.high_level and rng.random() < 0.5
+        }
+        assert not waters.folded(waters.deform(Frame.from_faps(faps))).any(), faps
+
+
+def test_a_fold_without_saturation_is_what_the_check_sees(waters):
+    """The check itself: the mesh pushed through itself is seen folded."""
+    pts = waters.mesh.points.copy()
+    chin = waters.mesh.feature["2.1"]
+    pts[chin, 1] += 6.0  # the chin pulled up through the mouth
+    assert waters.folded(pts).any()
