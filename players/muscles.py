@@ -178,9 +178,10 @@ def fold_free_limit(field: np.ndarray, points: np.ndarray, faces: np.ndarray, mo
     """The largest contraction K for which ``points + K field`` turns no triangle over (nor by more than
     a right angle against its neutral normal): binary search, to 1 %. ``most`` when none folds."""
 
+    n0 = np.cross(points[faces[:, 1]] - points[faces[:, 0]], points[faces[:, 2]] - points[faces[:, 0]])
+
     def folds(k: float) -> bool:
         q = points + k * field
-        n0 = np.cross(points[faces[:, 1]] - points[faces[:, 0]], points[faces[:, 2]] - points[faces[:, 0]])
         n = np.cross(q[faces[:, 1]] - q[faces[:, 0]], q[faces[:, 2]] - q[faces[:, 0]])
         return bool(((n * n0).sum(1) <= 0).any())
 

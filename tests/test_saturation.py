@@ -95,3 +95,16 @@ def test_a_fold_without_saturation_is_what_the_check_sees(waters):
     chin = waters.mesh.feature["2.1"]
     pts[chin, 1] += 6.0  # the chin pulled up through the mouth
     assert waters.folded(pts).any()
+
+
+@pytest.mark.skipif(not CORPUS.is_dir(), reason="../shared/corpus/ is absent")
+def test_no_stream_of_the_corpus_folds_the_waters_face(waters):
+    """visage|SDK's streams raise the cheeks by up to 232 (that folded the eyes into stars once)."""
+    checked = 0
+    for path in sorted((CORPUS / "fba").glob("*.fba")):
+        seq = read(path)
+        step = max(1, len(seq) // 300)
+        for frame in list(seq)[::step]:
+            assert not waters.folded(waters.deform(frame)).any(), (path.name, frame.index)
+            checked += 1
+    assert checked > 300
