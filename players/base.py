@@ -15,7 +15,7 @@ import numpy as np
 
 from fap.conformation import Conformation
 from fap.frame import Frame
-from fap.limits import shown
+from fap.limits import shown, soft_limit
 from fap.pose import rotation
 
 from .deform import displacements, head_rotation
@@ -27,6 +27,8 @@ class Player(ABC):
     ``draw(frame)`` for frames of low-level FAPs."""
 
     name = ""
+    #: how far (radians) the face can turn out of the picture's plane (pitch, yaw); None: as far as asked
+    turn_reach: float | None = None
 
     def __init__(self, conformation: Conformation | None = None, size: tuple[int, int] = (640, 480)) -> None:
         self.conformation = complete(conformation)
@@ -42,6 +44,7 @@ class Player(ABC):
         self.scale = 0.85 * size[1] / ((top - chin) * 1.25)
         self.centre = np.array([size[0] / 2, size[1] / 2])
         self.mid_y = (top + chin) / 2 + 0.1 * (top - chin)
+        self.profile_depth = float((p["3.7"][2] + p["3.12"][2]) / 2)  # the outer eye corners' depth
         self.pivot = p.get("7.1", np.array([0.0, chin + 0.5, p["2.1"][2] - 7.6]))
 
     def points(self, frame: Frame, pose: bool = True) -> np.ndarray:
@@ -56,10 +59,26 @@ class Player(ABC):
         return pts
 
     def posed(self, pts: np.ndarray, frame: Frame) -> np.ndarray:
-        pitch, yaw, roll = head_rotation(frame)
+        """Points turned with the head, as a flat face draws them: a point behind the cheeks (an ear, a
+        jaw angle, the hair line's sides) turns as the cheeks' profile in front of it does, since that
+        profile is what the picture shows at the face's edge (turned at its own depth, it would bite
+        into the outline or bulge out of it)."""
+        pitch, yaw, roll = self.head_rotation(frame)
+        if pitch or yaw:
+            pts = pts.copy()
+            pts[:, 2] = np.maximum(pts[:, 2], self.profile_depth)
         if pitch or yaw or roll:
             pts = (pts - self.pivot) @ rotation(pitch, yaw, roll).T + self.pivot
         return pts
+
+    def head_rotation(self, frame: Frame) -> tuple[float, float, float]:
+        """(pitch, yaw, roll) in radians, the turns out of the picture's plane within what this face can
+        show (``turn_reach``; a flat face drawn turned further breaks): saturated as FAPs are, by a knee."""
+        pitch, yaw, roll = head_rotation(frame)
+        if self.turn_reach is not None and (pitch or yaw):
+            reach = np.full(2, self.turn_reach)
+            pitch, yaw = (float(a) for a in soft_limit(np.array([pitch, yaw]), -reach, reach))
+        return pitch, yaw, roll
 
     def to_pixels(self, pts: np.ndarray) -> np.ndarray:
         x = self.centre[0] + self.scale * pts[..., 0]

@@ -61,6 +61,7 @@ class Contour:
 
 class CartoonPlayer(Player):
     name = "cartoon"
+    turn_reach = np.radians(35)  # a drawing turned further folds its own outline
 
     def __init__(self, conformation=None, size=(640, 480)) -> None:
         super().__init__(conformation, size)
@@ -87,6 +88,9 @@ class CartoonPlayer(Player):
         self.background = np.empty((h, w, 3), np.uint8)
         self.background[:] = BACK
         self.order: list[str] = []  # the layers drawn, in order (tests check it)
+        self._cheek_depth = float(
+            (self.neutral[self.index["3.7"], 2] + self.neutral[self.index["3.12"], 2]) / 2
+        )
         i = self.index
         # The outer eyelid points follow the lid centre (CharToon's dependent control points).
         self._lid_follow = [
@@ -107,9 +111,18 @@ class CartoonPlayer(Player):
         c = self.contours[name]
         return c.weights @ px[c.rows]
 
+    def silhouette(self, frame: Frame, unposed: np.ndarray) -> np.ndarray:
+        """The outline of the turned head (pixels): the outline's curve posed (as the cheeks' profile:
+        :meth:`Player.posed`), and its convex hull, since a turn can still cross the curve over itself
+        where its points lie at different depths. Frontal, it is the outline itself."""
+        curve = self.contours["face"].weights @ unposed[self.contours["face"].rows]
+        px = self.to_pixels(self.posed(curve, frame))
+        return cv2.convexHull(px.astype(np.float32))[:, 0].astype(float)
+
     def draw(self, frame: Frame) -> np.ndarray:
         img = self.background.copy()
-        pts = self.control_points(frame)
+        unposed = self.control_points(frame, pose=False)
+        pts = self.posed(unposed, frame)
         px = self.to_pixels(pts)
         s = self.scale
         self.order = []
@@ -132,7 +145,12 @@ class CartoonPlayer(Player):
             if not self.order or self.order[-1] != layer:
                 self.order.append(layer)
 
-        fill(self._curve(px, "face"), SKIN, "face")
+        pitch, yaw, _ = self.head_rotation(frame)
+        turned = bool(pitch or yaw)
+        # Turned, the outline's points (chin, jaw, ears, hair line) lie at different depths and their
+        # projection crosses itself: the head's silhouette is drawn instead.
+        outline = self.silhouette(frame, unposed) if turned else self._curve(px, "face")
+        fill(outline, SKIN, "face")
         for cheek in ("5.1", "5.2"):
             c = px[self.index[cheek]]
             cv2.ellipse(
@@ -180,4 +198,20 @@ class CartoonPlayer(Player):
         mouth = self._curve(px, "mouth")
         fill(mouth, MOUTH, "mouth")
         line(mouth, MOUTH, 0.08 * s, "mouth", closed=True)
+        if turned:  # what turned past the silhouette (a far cheek's blush, a far eye) is hidden by it
+            img = self._inside(img, outline)
         return img
+
+    def _inside(self, img: np.ndarray, outline: np.ndarray) -> np.ndarray:
+        """``img`` within the outline (anti-aliased edge), the background beyond it."""
+        x0, y0 = np.floor(outline.min(0)).astype(int).clip(0) - 2
+        x1, y1 = np.ceil(outline.max(0)).astype(int) + 2
+        x0, y0 = max(x0, 0), max(y0, 0)
+        x1, y1 = min(x1, img.shape[1]), min(y1, img.shape[0])
+        cover = np.zeros(img.shape[:2], np.uint8)
+        cv2.fillPoly(cover, [np.round(outline * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
+        out = self.background.copy()
+        a = cover[y0:y1, x0:x1, None].astype(np.float32) / 255
+        box = img[y0:y1, x0:x1].astype(np.float32)
+        out[y0:y1, x0:x1] = (box * a + out[y0:y1, x0:x1] * (1 - a) + 0.5).astype(np.uint8)
+        return out

@@ -33,6 +33,7 @@ MOUTH_IDS = ["2.4", "2.6", "2.2", "2.7", "2.5", "2.9", "2.3", "2.8"]
 
 class MorphPlayer(Player):
     name = "morph"
+    turn_reach = np.radians(20)  # a photograph warped further drags the background into the face
     #: Beier-Neely's parameters: a (times MW0), b, p.
     A, B, P = 0.001, 1.5, 0.5
     STEP = 8  # grid spacing, pixels

@@ -1,0 +1,45 @@
+"""Head turns on the flat faces: within what each can show, and nothing drawn outside the head."""
+
+import cv2
+import numpy as np
+
+from fap.fapu import AU
+from fap.frame import Frame
+from fap.limits import shown
+from players.cartoon import BACK, CartoonPlayer
+from players.morph import MorphPlayer
+
+TURNS = [
+    {49: 30000},
+    {49: -60000, 48: 20000},
+    {49: 80000, 12: 600, 13: 600, 41: 300, 42: 300},
+    {48: -60000, 3: 800},
+    {48: 60000, 49: -60000, 50: 30000},
+    {49: 200000},
+]
+
+
+def test_a_cartoon_turned_draws_nothing_outside_its_silhouette():
+    p = CartoonPlayer()
+    for faps in TURNS:
+        frame = shown(Frame.from_faps(faps))
+        img = p.render(frame)
+        outline = p.silhouette(frame, p.control_points(frame, pose=False))
+        inside = np.zeros(img.shape[:2], np.uint8)
+        cv2.fillPoly(inside, [np.round(outline).astype(np.int32)], 1)
+        inside = cv2.dilate(inside, np.ones((5, 5), np.uint8))  # the anti-aliased edge
+        outside = img[inside == 0]
+        assert (outside == BACK).all(), (faps, int((outside != BACK).any(1).sum()))
+        # and the head is still a head: most of the silhouette is skin, the far eye still shows
+        assert (inside > 0).mean() > 0.15, faps
+
+
+def test_turns_beyond_a_flat_face_hold_at_its_reach():
+    for player in (CartoonPlayer(), MorphPlayer()):
+        reach = player.turn_reach
+        _, yaw, _ = player.head_rotation(Frame.from_faps({49: 3 * reach / AU}))
+        assert 0.8 * reach < yaw <= reach
+        _, yaw, _ = player.head_rotation(Frame.from_faps({49: 0.5 * reach / AU}))
+        assert yaw == 0.5 * reach  # within the knee a turn is as asked
+        pitch, yaw, roll = player.head_rotation(Frame.from_faps({50: 100000}))
+        assert (pitch, yaw, roll) == (0.0, 0.0, 100000 * AU)  # a roll stays in the picture's plane
