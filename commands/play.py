@@ -18,6 +18,7 @@ from fap.net.receiver import Receiver
 from fap.net.urls import is_url, parse_url
 from fap.words import count
 from players import PLAYERS, available, make
+from players.canonical import build_canonical
 from players.export import check_mesh_target, is_mesh_target, open_mesh_sink
 from players.loaders import load_head
 from players.portrait import load_portrait
@@ -70,7 +71,8 @@ def main(argv: list[str]) -> int:
     p.add_argument(
         "--mesh",
         metavar="HEAD",
-        help="the Waters face's mesh: a user's own head (.obj .ply .glb .gltf .off .stl, or CANDIDE-3 .wfm)",
+        help="the Waters face's mesh: 'canonical' (the face landmarker's canonical face), or your own head"
+        " (.obj .ply .glb .gltf .off .stl, or CANDIDE-3 .wfm)",
     )
     p.add_argument(
         "--mesh-points",
@@ -123,8 +125,8 @@ def main(argv: list[str]) -> int:
 
 def _check_outputs(args) -> None:
     """Every output is checked before any work: a missing folder, an unknown kind, fail at once."""
-    if args.mesh_points and not args.mesh:
-        raise FapError("--mesh-points gives the feature points of a --mesh head: give --mesh too")
+    if args.mesh_points and (not args.mesh or args.mesh == "canonical"):
+        raise FapError("--mesh-points gives the feature points of a --mesh HEAD file: give --mesh HEAD too")
     if (args.mesh or is_mesh_target(args.output)) and args.model != "waters":
         what = f"{args.output}: meshes come" if is_mesh_target(args.output) else "--mesh: a head comes"
         raise FapError(f"{what} from the Waters face: add --model waters")
@@ -244,7 +246,9 @@ def _faces(args, conformation, size) -> list:
     options = {}
     if args.portrait:
         options["morph"] = {"portrait": load_portrait(args.portrait)}
-    if args.mesh:
+    if args.mesh == "canonical":
+        options["waters"] = {"mesh": build_canonical()}
+    elif args.mesh:
         options["waters"] = {"mesh": load_head(args.mesh, args.mesh_points)}
     return [make(n, conformation, size, **options.get(n, {})) for n in names]
 

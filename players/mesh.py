@@ -82,6 +82,8 @@ class FaceMesh:
     lower_lip: np.ndarray  # and the lower's
     eyes: dict[str, dict] = field(default_factory=dict)  # "l" / "r": eyeball and lid geometry
     generated: bool = True  # the project's own mesh (with its mouth inside and eyes)
+    #: the mouth's inside (points, triangles, colours), seen when the lips part; None: the mesh has none
+    cavity: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
     #: from the face's working frame (the default face's, in cm) to the frame meshes are written in:
     #: metres for the project's own mesh, a user's own units and place for theirs
     to_output: np.ndarray = field(default_factory=lambda: np.diag([0.01, 0.01, 0.01, 1.0]))
@@ -181,6 +183,7 @@ def build_face() -> FaceMesh:
     )
     for side, sign in (("l", 1.0), ("r", -1.0)):
         mesh.eyes[side] = _eye(sign, points)
+    mesh.cavity = mouth_inside()
     return mesh
 
 
@@ -191,10 +194,15 @@ def _in_eye(x: float, y: float) -> bool:
 
 
 def _eye(sign: float, face: np.ndarray) -> dict:
-    """An eyeball (sphere, iris and pupil painted on its front) behind an eye hole, and lid parameters."""
+    """An eyeball behind one of the generated face's eye holes."""
     cx, cy = sign * EYE_CENTRE[0], EYE_CENTRE[1]
     front = float(_depth(np.array([cx]), np.array([cy + EYE_AXES[1]]))[0])
-    centre = np.array([cx, cy, front - EYEBALL_RADIUS + 0.15])
+    return eyeball(np.array([cx, cy, front - EYEBALL_RADIUS + 0.15]), EYE_AXES[1])
+
+
+def eyeball(centre: np.ndarray, opening: float) -> dict:
+    """An eyeball (sphere, iris and pupil painted on its front) about ``centre``, and its lids' parameter:
+    ``opening``, the half height of the eye's opening (the lids' edges at neutral)."""
     theta, phi = np.meshgrid(np.linspace(0, np.pi, 13), np.linspace(0, 2 * np.pi, 17)[:-1], indexing="ij")
     unit = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], -1).reshape(
         -1, 3
@@ -213,6 +221,7 @@ def _eye(sign: float, face: np.ndarray) -> dict:
     colours[angle < 11] = PUPIL
     return {
         "centre": centre,
+        "opening": opening,
         "unit": unit,
         "points": verts,
         "faces": np.array(faces),
@@ -243,10 +252,11 @@ def lid_patch(
     return pts, np.array(faces)
 
 
-def mouth_inside() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A dark surface behind the lips, seen when the mouth opens (its lower part follows the jaw)."""
+def mouth_inside(surface=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A dark surface behind the lips, seen when the mouth opens (its lower part follows the jaw):
+    ``surface(x, y)`` is the face's depth it lies a centimetre behind (the generated face's by default)."""
     x, y = np.meshgrid(np.linspace(-2.5, 2.5, 7), np.linspace(MOUTH_Y - 1.2, MOUTH_Y + 0.6, 5))
-    z = _depth(x, y) - 1.0
+    z = (_depth if surface is None else surface)(x, y) - 1.0
     pts = np.stack([x, y, z], -1).reshape(-1, 3)
     faces = []
     for i in range(4):

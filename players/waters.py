@@ -30,7 +30,6 @@ from .base import Player
 from .deform import displacements, head_rotation
 from .face import default_points
 from .mesh import (
-    EYE_AXES,
     EYEBALL_RADIUS,
     INNER_CORNER,
     LID,
@@ -39,7 +38,6 @@ from .mesh import (
     Part,
     build_face,
     lid_patch,
-    mouth_inside,
 )
 from .muscles import face_muscles, fold_free_limit, solve_contractions
 
@@ -93,8 +91,8 @@ class WatersPlayer(Player):
                 continue
             c = m.eyes[side]["centre"]
             front = c[2] + EYEBALL_RADIUS
-            fp[top] = np.array([c[0], c[1] + EYE_AXES[1], front])
-            fp[bottom] = np.array([c[0], c[1] - EYE_AXES[1], front])
+            fp[top] = np.array([c[0], c[1] + m.eyes[side]["opening"], front])
+            fp[bottom] = np.array([c[0], c[1] - m.eyes[side]["opening"], front])
             fp[pupil] = np.array([c[0], c[1], front])
         fp["7.1"] = np.array([0.0, -7.0, 1.0])
         # The face is its own: the FAPU come from the mesh's feature points (a stream's FDP does not
@@ -286,13 +284,11 @@ class WatersPlayer(Player):
             _, ball = add(eye["points"], eye["faces"], eye["colours"], specular=0.3)
             lids = []
             for upper in (True, False):
-                edge = eye["centre"][1] + (EYE_AXES[1] if upper else -EYE_AXES[1])
+                edge = eye["centre"][1] + (eye["opening"] if upper else -eye["opening"])
                 lp, lf = lid_patch(eye["centre"], edge, upper)
                 lids.append(add(lp, lf, np.tile(LID, (len(lp), 1)).astype(np.uint8))[0])
             eyes[side] = (ball, lids, lf)
-        ip, if_, ic = mouth_inside()
-        if not m.generated:
-            ip, if_, ic = ip[:0], if_[:0], ic[:0]
+        ip, if_, ic = m.cavity if m.cavity is not None else (np.zeros((0, 3)), np.zeros((0, 3), int), None)
         inside = add(ip, if_, ic, smooth=False)[0] if len(if_) else None
         cam = pl.camera
         cam.position = (0.0, 0.3, 80.0)
@@ -339,8 +335,8 @@ class WatersPlayer(Player):
         frame = shown(frame)
         m = self.mesh
         out = [Part("face", self.deform(frame), m.faces, m.colours)]
-        if m.generated:
-            ip, if_, ic = mouth_inside()
+        if m.cavity is not None:
+            ip, if_, ic = m.cavity
             moved = _rotate_about(ip, JAW_JOINT, _inside_share(ip) * self.jaw_angle(frame))
             out.append(Part("mouth", moved, if_, ic))
         lids = self.eyelids(frame)

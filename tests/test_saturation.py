@@ -10,6 +10,7 @@ from fap.frame import Frame
 from fap.io import read
 from fap.limits import KNEE, REACH, saturate, shown, soft_limit
 from fap.table import FAPS
+from players.canonical import build_canonical
 from players.waters import WatersPlayer
 
 CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "corpus"
@@ -108,3 +109,22 @@ def test_no_stream_of_the_corpus_folds_the_waters_face(waters):
             assert not waters.folded(waters.deform(frame)).any(), (path.name, frame.index)
             checked += 1
     assert checked > 300
+
+
+def test_the_canonical_face_opens_its_mouth_and_folds_nothing_within_reach():
+    """The landmarker's canonical face as the Waters mesh: lips parted by the jaw, no fold for any FAP at
+    a quarter of its range or at its limits (but open_jaw at 4,320, saturated to about 2,000: two
+    triangles at the lower lip's corners turn over)."""
+    face = WatersPlayer(mesh=build_canonical())
+    m = face.mesh
+    opened = face.deform(Frame.from_faps({3: 800.0}))
+    upper, lower = m.feature["2.2"], m.feature["2.3"]
+    assert opened[upper, 1] - opened[lower, 1] > m.points[upper, 1] - m.points[lower, 1] + 0.5
+    for spec in FAPS:
+        if spec.high_level:
+            continue
+        limit = spec.i_range * spec.quant_step
+        for value in (-limit, -limit / 4, limit / 4, limit):
+            folded = int(face.folded(face.deform(Frame.from_faps({spec.number: value}))).sum())
+            allowed = 2 if (spec.number, value) == (3, limit) else 0
+            assert folded <= allowed, (spec.label, value, folded)

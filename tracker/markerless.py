@@ -27,68 +27,13 @@ import numpy as np
 
 from fap.conformation import Conformation
 from fap.errors import FapError
+from fap.face_mesh import FEATURE_LANDMARKS
 from fap.fapu import AU, FAPU
 from fap.generic_head import feature_points as generic_feature_points
 from fap.pose import angles
 from fap.table import fap
 
 from .landmarker import Face, FaceLandmarker
-
-#: MPEG-4 feature point -> face landmarker landmark (the spec's table; "left" is the face's own left,
-#: image right on an unmirrored camera). Approximate placements: chin boss and corners, jaw angles,
-#: cheeks, cheekbones and the hair line. There are no tongue (6.x) or ear (10.x) landmarks.
-FEATURE_LANDMARKS: dict[str, int] = {
-    "2.1": 152,
-    "2.2": 13,
-    "2.3": 14,
-    "2.4": 308,
-    "2.5": 78,
-    "2.6": 311,
-    "2.7": 81,
-    "2.8": 402,
-    "2.9": 178,
-    "2.10": 199,
-    "2.11": 377,
-    "2.12": 148,
-    "2.13": 397,
-    "2.14": 172,
-    "3.1": 386,
-    "3.2": 159,
-    "3.3": 374,
-    "3.4": 145,
-    "3.5": 473,
-    "3.6": 468,
-    "3.7": 263,
-    "3.12": 33,
-    "3.11": 362,
-    "3.8": 133,
-    "4.1": 336,
-    "4.2": 107,
-    "4.3": 334,
-    "4.4": 105,
-    "4.5": 300,
-    "4.6": 70,
-    "5.1": 425,
-    "5.2": 205,
-    "5.3": 330,
-    "5.4": 101,
-    "8.1": 0,
-    "8.2": 17,
-    "8.3": 291,
-    "8.4": 61,
-    "8.5": 269,
-    "8.6": 39,
-    "8.7": 405,
-    "8.8": 181,
-    "8.9": 267,
-    "8.10": 37,
-    # The nostrils' outer edges (the alae): what stretch_l_nose / stretch_r_nose move sideways.
-    "9.1": 294,
-    "9.2": 64,
-    "9.3": 1,
-    "9.15": 2,
-    "11.1": 10,
-}
 
 #: Landmarks that expression hardly moves, for the head's rigid fit: the eye corners, the nose bridge and
 #: ridge, the upper forehead, the temples and the face's sides at eye level. Neither the nose tip (FAP 63
