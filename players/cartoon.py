@@ -9,6 +9,8 @@ shift = 4).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
@@ -107,47 +109,27 @@ class CartoonPlayer(Player):
         c = self.contours[name]
         return c.weights @ px[c.rows]
 
-    def draw(self, frame: Frame) -> np.ndarray:
-        img = self.background.copy()
+    def shapes(self, frame: Frame) -> list[Shape]:
+        """The picture as data, back to front, in pixels: what :meth:`draw` rasterises with OpenCV and
+        the browser page (``players/web``) with a 2-D canvas. Coordinates are already rounded to the
+        1/16 pixel OpenCV draws at, widths and radii as OpenCV takes them (whole pixels, 1/16 pixel)."""
         pts = self.control_points(frame)
         px = self.to_pixels(pts)
         s = self.scale
-        self.order = []
+        out: list[Shape] = []
 
         def fill(poly, colour, layer):
-            cv2.fillPoly(img, [np.round(poly * 16).astype(np.int32)], colour, cv2.LINE_AA, 4)
-            if not self.order or self.order[-1] != layer:
-                self.order.append(layer)
+            out.append(Shape("fill", layer, colour, _q(poly)))
 
         def line(poly, colour, width, layer, closed=False):
-            cv2.polylines(
-                img,
-                [np.round(poly * 16).astype(np.int32)],
-                closed,
-                colour,
-                max(1, int(width)),
-                cv2.LINE_AA,
-                4,
-            )
-            if not self.order or self.order[-1] != layer:
-                self.order.append(layer)
+            out.append(Shape("line", layer, colour, _q(poly), width=max(1, int(width)), closed=closed))
 
         fill(self._curve(px, "face"), SKIN, "face")
         for cheek in ("5.1", "5.2"):
             c = px[self.index[cheek]]
-            cv2.ellipse(
-                img,
-                (int(c[0] * 16), int(c[1] * 16)),
-                (int(1.2 * s * 16), int(0.8 * s * 16)),
-                0,
-                0,
-                360,
-                CHEEK,
-                -1,
-                cv2.LINE_AA,
-                4,
-            )
-        self.order.append("cheeks")
+            centre = np.array([[int(c[0] * 16), int(c[1] * 16)]]) / 16
+            axes = (int(1.2 * s * 16) / 16, int(0.8 * s * 16) / 16)
+            out.append(Shape("ellipse", "cheeks", CHEEK, centre, radii=axes))
         neutral_px = self.to_pixels(self.posed(self.neutral.copy(), frame))
         for side in ("l", "r"):
             fill(self._curve(neutral_px, f"eye_{side}"), WHITE, "eyes")
@@ -161,11 +143,10 @@ class CartoonPlayer(Player):
             if m[pitch_i]:
                 c[1] += eye_r * np.sin(v[pitch_i] * AU)
             pupil = iris_r / 3 + (v[dilate_i] * self.fapu.unit("IRISD") * s / 2 if m[dilate_i] else 0)
-            cv2.circle(img, (int(c[0] * 16), int(c[1] * 16)), int(iris_r * 16), IRIS, -1, cv2.LINE_AA, 4)
-            cv2.circle(
-                img, (int(c[0] * 16), int(c[1] * 16)), int(max(pupil, 0.5) * 16), PUPIL, -1, cv2.LINE_AA, 4
-            )
-        self.order.append("irises")
+            centre = np.array([[int(c[0] * 16), int(c[1] * 16)]]) / 16
+            out.append(Shape("circle", "irises", IRIS, centre, radii=(int(iris_r * 16) / 16,) * 2))
+            r = int(max(pupil, 0.5) * 16) / 16
+            out.append(Shape("circle", "irises", PUPIL, centre, radii=(r, r)))
         up = np.array([0, -1.2 * s])
         for side in ("l", "r"):
             lid = self._curve(px, f"lid_{side}")  # the upper lid's edge, where 3.1 / 3.2 now are
@@ -180,4 +161,71 @@ class CartoonPlayer(Player):
         mouth = self._curve(px, "mouth")
         fill(mouth, MOUTH, "mouth")
         line(mouth, MOUTH, 0.08 * s, "mouth", closed=True)
+        return out
+
+    def draw(self, frame: Frame) -> np.ndarray:
+        img = self.background.copy()
+        shapes = self.shapes(frame)
+        for sh in shapes:
+            c = np.round(sh.points * 16).astype(np.int32)
+            if sh.kind == "fill":
+                cv2.fillPoly(img, [c], sh.colour, cv2.LINE_AA, 4)
+            elif sh.kind == "line":
+                cv2.polylines(img, [c], sh.closed, sh.colour, sh.width, cv2.LINE_AA, 4)
+            elif sh.kind == "ellipse":
+                axes = (round(sh.radii[0] * 16), round(sh.radii[1] * 16))
+                cv2.ellipse(img, tuple(c[0]), axes, 0, 0, 360, sh.colour, -1, cv2.LINE_AA, 4)
+            else:
+                cv2.circle(img, tuple(c[0]), round(sh.radii[0] * 16), sh.colour, -1, cv2.LINE_AA, 4)
+        self.order = [sh.layer for i, sh in enumerate(shapes) if i == 0 or shapes[i - 1].layer != sh.layer]
         return img
+
+    def program(self) -> dict:
+        """What stays the same from frame to frame, as JSON for the browser page: the image size and
+        background, and each shape's kind, layer, colour, width and number of points, in drawing order.
+        A frame then needs only :func:`shape_values` (the numbers that move)."""
+        return {
+            "size": list(self.size),
+            "background": list(BACK),
+            "layers": list(LAYERS),
+            "shapes": [
+                {
+                    "kind": sh.kind,
+                    "layer": sh.layer,
+                    "colour": list(sh.colour),
+                    "points": len(sh.points),
+                    "width": sh.width,
+                    "closed": sh.closed,
+                }
+                for sh in self.shapes(Frame())
+            ],
+        }
+
+
+@dataclass
+class Shape:
+    """One thing drawn: a filled polygon, a polyline, a filled ellipse or circle (pixels)."""
+
+    kind: str  # "fill", "line", "ellipse", "circle"
+    layer: str
+    colour: tuple[int, int, int]
+    points: np.ndarray  # N x 2 (a polygon, a polyline) or 1 x 2 (a centre)
+    radii: tuple[float, float] = (0.0, 0.0)  # an ellipse's axes, a circle's radius twice
+    width: int = 0  # a line's width in whole pixels
+    closed: bool = False
+
+
+def shape_values(shapes: list[Shape]) -> np.ndarray:
+    """A frame's shapes as one float32 array, in drawing order: each shape's points (x, y, ...), then,
+    for an ellipse or a circle, its two radii. The page reads it back by the :meth:`program`."""
+    parts = []
+    for sh in shapes:
+        parts.append(sh.points.ravel())
+        if sh.kind in ("ellipse", "circle"):
+            parts.append(np.asarray(sh.radii, float))
+    return np.concatenate(parts).astype(np.float32)
+
+
+def _q(poly: np.ndarray) -> np.ndarray:
+    """Points on OpenCV's 1/16-pixel grid, where it draws them."""
+    return np.round(poly * 16) / 16

@@ -16,6 +16,7 @@ Per frame, as the seed does it:
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -56,6 +57,27 @@ CHEEK_POINTS = ("5.3", "5.4")
 GROUPS = (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS), ("eyes", CHEEK_POINTS))
 JAW_JOINT = np.array([0.0, -1.5, -1.5])  # the axis through both jaw joints runs along x through here
 BACKGROUND = (40, 60, 80)
+#: The camera and the one light (a directional "scene light" from its position to its focal point).
+CAMERA = {
+    "position": (0.0, 0.3, 80.0),
+    "focal_point": (0.0, 0.3, 5.0),
+    "up": (0.0, 1.0, 0.0),
+    "view_angle": 15.5,
+}
+LIGHT = ((15.0, 25.0, 80.0), (0.0, 0.0, 5.0))
+
+
+@dataclass
+class Part:
+    """One mesh of the scene: the face, the mouth's inside, an eyeball, an eyelid."""
+
+    name: str
+    points: np.ndarray  # V x 3, neutral (model units, cm)
+    faces: np.ndarray  # F x 3
+    colours: np.ndarray  # V x 3 uint8
+    specular: float
+    smooth: bool  # shaded with vertex normals (else flat)
+    moves: bool  # its vertices change from frame to frame (else only its matrix)
 
 
 def _smooth(t: np.ndarray) -> np.ndarray:
@@ -98,11 +120,10 @@ class WatersPlayer(Player):
         self.jaw_weight = self._jaw_weights()
         self._rows = {name: np.array([m.feature[k] for k in pts]) for name, pts in GROUPS}
         self._scene = None
-        # the mouth's inside: its points and how much each follows the jaw (made with the scene)
+        self._parts: list[Part] | None = None
+        # the mouth's inside: its points and how much each follows the jaw (made with the parts)
         self._inside_points: np.ndarray | None = None
         self._inside_weight: np.ndarray | None = None
-        self._inside_moved = False
-        self._lid_at: dict[str, float] = {}
         self._jacobians: dict[str, np.ndarray] = {}  # muscle vectors at the feature points, when fixed
         self._jaw_now = False
         self.contractions: dict[str, float] = {}
@@ -185,6 +206,68 @@ class WatersPlayer(Player):
 
     # ------------------------------------------------------------------------------ rendering
 
+    def parts(self) -> list[Part]:
+        """The scene's meshes, neutral, in one order: the face, the mouth's inside (if any), then per eye
+        its ball and its upper and lower lids. Built once; :meth:`pose` moves them per frame. Both the
+        pyvista rendering here and the browser page (``players/web``, WebGL) draw these."""
+        if self._parts is None:
+            m = self.mesh
+            parts = [Part("face", m.points, m.faces, m.colours, 0.0, True, True)]
+            ip, if_, ic = mouth_inside()
+            if m.generated:
+                parts.append(Part("inside", ip, if_, ic, 0.1, False, True))
+            self._inside_points = ip
+            self._inside_weight = _smooth((-3.6 - ip[:, 1]) / 0.8)
+            lid_colour = np.array([215, 175, 150], np.uint8)
+            for side, eye in m.eyes.items():
+                parts.append(
+                    Part(f"ball_{side}", eye["points"], eye["faces"], eye["colours"], 0.3, True, False)
+                )
+                for upper in (True, False):
+                    edge = eye["centre"][1] + (EYE_AXES[1] if upper else -EYE_AXES[1])
+                    lp, lf = lid_patch(eye["centre"], edge, upper)
+                    name = f"{'upper' if upper else 'lower'}_{side}"
+                    parts.append(Part(name, lp, lf, np.tile(lid_colour, (len(lp), 1)), 0.1, True, True))
+            self._parts = parts
+        return self._parts
+
+    def pose(self, frame: Frame) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Each part (:meth:`parts`' order) for a frame: its vertices in the model's frame and the 4 x 4
+        matrix that places it (the head pose; an eyeball's own turn about its centre too)."""
+        parts = self.parts()
+        frame = low_level(frame)
+        angle = self.jaw_angle(frame)
+        head = np.eye(4)
+        pitch, yaw, roll = head_rotation(frame)
+        if pitch or yaw or roll:
+            r = rotation(pitch, yaw, roll)
+            head[:3, :3] = r
+            head[:3, 3] = self.pivot - r @ self.pivot
+        lids = self.eyelids(frame)
+        v, mk = frame.values, frame.mask
+        out = []
+        for part in parts:
+            side = part.name[-1]
+            if part.name == "face":
+                out.append((self.deform(frame), head))
+            elif part.name == "inside":
+                out.append((_rotate_about(part.points, JAW_JOINT, self._inside_weight * angle), head))
+            elif part.name.startswith("ball_"):
+                eye = self.mesh.eyes[side]
+                yaw_i, pitch_i = (22, 24) if side == "l" else (23, 25)
+                r = rotation(
+                    v[pitch_i] * AU if mk[pitch_i] else 0.0, v[yaw_i] * AU if mk[yaw_i] else 0.0, 0.0
+                )
+                spin = np.eye(4)
+                spin[:3, :3] = r
+                spin[:3, 3] = eye["centre"] - r @ eye["centre"]
+                out.append((part.points, head @ spin))  # an eyeball turns about its centre
+            else:
+                key = {"upper_l": "3.1", "lower_l": "3.3", "upper_r": "3.2", "lower_r": "3.4"}[part.name]
+                centre = self.mesh.eyes[side]["centre"]
+                out.append((lid_patch(centre, lids[key], part.name.startswith("upper"))[0], head))
+        return out
+
     def _build_scene(self):
         os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")  # no X attempt
         # pyvista and VTK load (0.6 s) only when a Waters face is made, and a missing one is said here
@@ -199,48 +282,26 @@ class WatersPlayer(Player):
         pl = pv.Plotter(off_screen=True, window_size=self.size, lighting="none")
         pl.set_background([c / 255 for c in BACKGROUND])
         # One light, not pyvista's five-light kit: software OpenGL pays for every light at every pixel.
-        pl.add_light(pv.Light(position=(15, 25, 80), focal_point=(0, 0, 5), light_type="scene light"))
-        m = self.mesh
-
-        def add(points, faces, colours, smooth=True, specular=0.1):
-            mesh = pv.PolyData(points.copy(), np.hstack([np.full((len(faces), 1), 3), faces]).ravel())
-            mesh.point_data["rgb"] = colours
-            if smooth:  # normals of our own, recomputed per frame: cheaper than a VTK normals filter
-                mesh.point_data["Normals"] = vertex_normals(points, faces)
+        pl.add_light(pv.Light(position=LIGHT[0], focal_point=LIGHT[1], light_type="scene light"))
+        meshes = []
+        for part in self.parts():
+            faces = np.hstack([np.full((len(part.faces), 1), 3), part.faces]).ravel()
+            mesh = pv.PolyData(part.points.copy(), faces)
+            mesh.point_data["rgb"] = part.colours
+            if part.smooth:  # normals of our own, recomputed per frame: cheaper than a VTK normals filter
+                mesh.point_data["Normals"] = vertex_normals(part.points, part.faces)
                 mesh.point_data.active_normals_name = "Normals"
-            actor = pl.add_mesh(mesh, scalars="rgb", rgb=True, specular=specular)
-            if smooth:
+            actor = pl.add_mesh(mesh, scalars="rgb", rgb=True, specular=part.specular)
+            if part.smooth:
                 actor.prop.interpolation = "gouraud"
-            return mesh, actor
-
-        face = add(m.points, m.faces, m.colours, specular=0.0)[0]
-        eyes = {}
-        for side, eye in m.eyes.items():
-            _, ball = add(eye["points"], eye["faces"], eye["colours"], specular=0.3)
-            lids = []
-            for upper in (True, False):
-                edge = eye["centre"][1] + (EYE_AXES[1] if upper else -EYE_AXES[1])
-                lp, lf = lid_patch(eye["centre"], edge, upper)
-                lids.append(add(lp, lf, np.tile(np.array([215, 175, 150], np.uint8), (len(lp), 1)))[0])
-            eyes[side] = (ball, lids, lf)
-        ip, if_, ic = mouth_inside()
-        if not m.generated:
-            ip, if_, ic = ip[:0], if_[:0], ic[:0]
-        inside = add(ip, if_, ic, smooth=False)[0] if len(if_) else None
+            meshes.append((mesh, actor, part.points))
         cam = pl.camera
-        cam.position = (0.0, 0.3, 80.0)
-        cam.focal_point = (0.0, 0.3, 5.0)
-        cam.up = (0.0, 1.0, 0.0)
-        cam.view_angle = 15.5
+        cam.position, cam.focal_point, cam.up = CAMERA["position"], CAMERA["focal_point"], CAMERA["up"]
+        cam.view_angle = CAMERA["view_angle"]
         pl.render()
-        self._inside_points = ip
-        self._inside_weight = _smooth((-3.6 - ip[:, 1]) / 0.8)
         self._scene = {
             "plotter": pl,
-            "face": face,
-            "inside": inside,
-            "eyes": eyes,
-            "actors": list(pl.renderer.actors.values()),
+            "meshes": meshes,
             "pixels": vtkUnsignedCharArray(),
             "to_numpy": vtk_to_numpy,
         }
@@ -249,38 +310,13 @@ class WatersPlayer(Player):
         if self._scene is None:
             self._build_scene()
         sc = self._scene
-        pts = self.deform(frame)
-        _update(sc["face"], pts, vertex_normals(pts, self.mesh.faces))
-        angle = self.jaw_angle(frame)
-        if sc["inside"] is not None and (angle or self._inside_moved):
-            _update(sc["inside"], _rotate_about(self._inside_points, JAW_JOINT, self._inside_weight * angle))
-            self._inside_moved = bool(angle)
-        head = np.eye(4)
-        pitch, yaw, roll = head_rotation(frame)
-        if pitch or yaw or roll:
-            r = rotation(pitch, yaw, roll)
-            head[:3, :3] = r
-            head[:3, 3] = self.pivot - r @ self.pivot
-        lids = self.eyelids(frame)
-        v, mk = frame.values, frame.mask
-        for side, (ball, (upper, lower), lid_faces) in sc["eyes"].items():
-            eye = self.mesh.eyes[side]
-            yaw_i, pitch_i = (22, 24) if side == "l" else (23, 25)
-            r = rotation(v[pitch_i] * AU if mk[pitch_i] else 0.0, v[yaw_i] * AU if mk[yaw_i] else 0.0, 0.0)
-            spin = np.eye(4)
-            spin[:3, :3] = r
-            spin[:3, 3] = eye["centre"] - r @ eye["centre"]
-            ball.user_matrix = head @ spin  # an eyeball turns about its centre
-            top, bottom = ("3.1", "3.3") if side == "l" else ("3.2", "3.4")
-            for lid, key, is_upper in ((upper, top, True), (lower, bottom, False)):
-                if self._lid_at.get(key) != lids[key]:  # rebuilt only when the lid moves
-                    self._lid_at[key] = lids[key]
-                    lp = lid_patch(eye["centre"], lids[key], is_upper)[0]
-                    _update(lid, lp, vertex_normals(lp, lid_faces))
-        balls = {id(b) for b, _, _ in sc["eyes"].values()}
-        for actor in sc["actors"]:
-            if id(actor) not in balls:
-                actor.user_matrix = head
+        for k, (part, (pts, matrix)) in enumerate(zip(self.parts(), self.pose(frame), strict=True)):
+            mesh, actor, before = sc["meshes"][k]
+            if part.moves and (pts is not before) and not np.array_equal(pts, before):
+                # only what moved is written into VTK's arrays (a still lid, a closed mouth: nothing)
+                _update(mesh, pts, vertex_normals(pts, part.faces) if part.smooth else None)
+                sc["meshes"][k] = (mesh, actor, pts)
+            actor.user_matrix = matrix
         pl = sc["plotter"]
         pl.ren_win.Render()
         w, h = self.size
