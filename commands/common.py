@@ -174,3 +174,11 @@ class Progress:
         if self.shown:
             print("\r\x1b[K", end="", file=sys.stderr, flush=True)
             self.shown = False
+
+
+def host_port(text: str) -> tuple[str, int]:
+    """``HOST:PORT`` (``:PORT`` for 127.0.0.1; port 0 for a free one, said when it is chosen)."""
+    host, colon, port = text.rpartition(":")
+    if not colon or not port.isdigit() or not 0 <= int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT (e.g. 127.0.0.1:8080), got {text!r}")
+    return host.strip("[]") or "127.0.0.1", int(port)

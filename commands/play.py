@@ -31,6 +31,7 @@ from .common import (
     Progress,
     check_output,
     entry,
+    host_port,
     image_size,
     int_in,
     parser,
@@ -81,6 +82,12 @@ def main(argv: list[str]) -> int:
         type=positive(),
         help="stop after this many seconds without data, once the first has come (default: wait)",
     )
+    p.add_argument(
+        "--serve",
+        metavar="HOST:PORT",
+        type=host_port,
+        help="show the faces in web browsers: serve a page there (a file loops at its frame rate)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
     args = p.parse_args(argv)
     if args.list:
@@ -91,6 +98,10 @@ def main(argv: list[str]) -> int:
         p.print_usage(sys.stderr)
         print("fap-play: error: give the stream to play (or --list)", file=sys.stderr)
         return EXIT_USAGE
+    if args.serve:
+        from .play_serve import serve
+
+        return serve(args)
     _check_outputs(args)
     if is_url(args.input):
         if args.audio:

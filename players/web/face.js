@@ -1,0 +1,368 @@
+// The page's side of fap-play --serve: frames from the WebSocket /ws, drawn as they come.
+// Nothing here knows a face's geometry: the cartoon's shapes and the 3-D head's meshes arrive as numbers
+// computed by the Python players (players/web/wire.py says how a message is laid out); cartoon.json and
+// waters.json give what does not change (kinds, colours, widths; triangles, colours, camera, light).
+"use strict";
+
+const CARTOON = 1, WATERS = 2;
+const FACES = { cartoon: CARTOON, waters: WATERS, both: CARTOON | WATERS };
+const params = new URLSearchParams(location.search);
+let face = FACES[params.get("face")] ? params.get("face") : "cartoon";
+
+// What the page has done, for people (the status line) and for tests and benchmarks (read by selenium).
+const stats = (window.fapStats = {
+  messages: 0, drawn: 0, lost: 0, log: [], errors: [], webgl: null, renderer: null, lastFrame: {}, ready: false,
+});
+const performers = new Map(); // name -> {cartoon: {canvas, ctx}, waters: {canvas, gl, ...}}
+let cartoonProgram = null, scene = null, socket = null;
+const decoder = new TextDecoder();
+const now = () => performance.timeOrigin + performance.now();
+
+function fail(what) {
+  if (stats.errors.length < 20) stats.errors.push(String(what));
+  document.getElementById("status").textContent = "error: " + what;
+}
+
+async function getJSON(path) {
+  const r = await fetch(path, { cache: "no-store" });
+  if (!r.ok) throw new Error(path + ": " + r.status + " " + (await r.text()).trim());
+  return r.json();
+}
+
+// ------------------------------------------------------------------------------------------ the wire
+
+function parse(buf) {
+  const dv = new DataView(buf);
+  if (decoder.decode(new Uint8Array(buf, 0, 4)) !== "FAPW" || dv.getUint8(4) !== 1)
+    throw new Error("not a face frame message");
+  const sections = dv.getUint8(5), n = dv.getUint16(6, true);
+  const m = {
+    sections, seq: dv.getUint32(8, true), frame: dv.getUint32(12, true),
+    time: dv.getFloat64(16, true), sent: dv.getFloat64(24, true),
+    pose: new Float32Array(buf, 32, 3), faps: new Float32Array(buf, 44, 68),
+    name: decoder.decode(new Uint8Array(buf, 316, n)),
+  };
+  let at = 316 + n + ((4 - (n % 4)) % 4);
+  for (const [bit, key] of [[CARTOON, "cartoon"], [WATERS, "waters"]]) {
+    if (sections & bit) {
+      const k = dv.getUint32(at, true);
+      m[key] = new Float32Array(buf, at + 4, k);
+      at += 4 + 4 * k;
+    }
+  }
+  return m;
+}
+
+// ------------------------------------------------------------------------------------- the cartoon
+
+const rgb = (c) => `rgb(${c[0]},${c[1]},${c[2]})`;
+
+function drawCartoon(ctx, v) {
+  const p = cartoonProgram;
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.fillStyle = rgb(p.background);
+  ctx.fillRect(0, 0, p.size[0], p.size[1]);
+  // OpenCV puts pixel (i, j)'s centre at (i, j), a canvas at (i + 0.5, j + 0.5).
+  ctx.setTransform(1, 0, 0, 1, 0.5, 0.5);
+  ctx.lineCap = "round"; // OpenCV's thick anti-aliased lines end and join round
+  ctx.lineJoin = "round";
+  let i = 0;
+  for (const s of p.shapes) {
+    ctx.fillStyle = ctx.strokeStyle = rgb(s.colour);
+    ctx.beginPath();
+    if (s.kind === "fill" || s.kind === "line") {
+      ctx.moveTo(v[i], v[i + 1]);
+      for (let k = 1; k < s.points; k++) ctx.lineTo(v[i + 2 * k], v[i + 2 * k + 1]);
+      i += 2 * s.points;
+      if (s.kind === "fill") {
+        ctx.closePath();
+        ctx.fill();
+      } else {
+        if (s.closed) ctx.closePath();
+        ctx.lineWidth = s.width;
+        ctx.stroke();
+      }
+    } else {
+      ctx.ellipse(v[i], v[i + 1], v[i + 2], v[i + 3], 0, 0, 2 * Math.PI);
+      i += 4;
+      ctx.fill();
+    }
+  }
+  if (i !== v.length) throw new Error(`cartoon: ${v.length} numbers for a program of ${i}`);
+}
+
+// ------------------------------------------------------------------------------ the 3-D head (WebGL)
+
+const VERTEX = `
+attribute vec3 position; attribute vec3 normal; attribute vec3 colour;
+uniform mat4 model; uniform mat4 viewProj;
+varying vec3 vColour; varying vec3 vNormal; varying vec3 vWorld;
+void main() {
+  vec4 w = model * vec4(position, 1.0);
+  vWorld = w.xyz;
+  vNormal = (model * vec4(normal, 0.0)).xyz;
+  vColour = colour;
+  gl_Position = viewProj * w;
+}`;
+// VTK's lighting as the Python player has it: one directional light, ambient 0, diffuse 1 (the vertex
+// colour), a white Phong specular, both sides lit; a part without normals is shaded flat.
+const FRAGMENT = `
+#extension GL_OES_standard_derivatives : enable
+precision highp float;
+uniform vec3 toLight; uniform vec3 eye; uniform float specular; uniform float power; uniform bool flatShade;
+varying vec3 vColour; varying vec3 vNormal; varying vec3 vWorld;
+void main() {
+  vec3 n = flatShade ? normalize(cross(dFdx(vWorld), dFdy(vWorld))) : normalize(vNormal);
+  vec3 v = normalize(eye - vWorld);
+  if (dot(n, v) < 0.0) n = -n;
+  float df = max(0.0, dot(n, toLight));
+  float sf = df > 0.0 ? pow(max(0.0, dot(reflect(-toLight, n), v)), power) : 0.0;
+  gl_FragColor = vec4(clamp(vColour * df + vec3(specular * sf), 0.0, 1.0), 1.0);
+}`;
+
+function sub(a, b) { return [a[0] - b[0], a[1] - b[1], a[2] - b[2]]; }
+function norm(a) { const l = Math.hypot(a[0], a[1], a[2]); return [a[0] / l, a[1] / l, a[2] / l]; }
+function cross(a, b) { return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]; }
+function dot(a, b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+// viewProj (column-major) for the camera in waters.json: a perspective view with VTK's vertical angle.
+function viewProjection(cam, aspect) {
+  const f = norm(sub(cam.focal_point, cam.position)), s = norm(cross(f, cam.up)), u = cross(s, f);
+  const e = cam.position;
+  const view = [s[0], u[0], -f[0], 0, s[1], u[1], -f[1], 0, s[2], u[2], -f[2], 0,
+    -dot(s, e), -dot(u, e), dot(f, e), 1];
+  const near = 20, far = 200, t = 1 / Math.tan((cam.view_angle * Math.PI) / 360);
+  const proj = [t / aspect, 0, 0, 0, 0, t, 0, 0, 0, 0, (far + near) / (near - far), -1,
+    0, 0, (2 * far * near) / (near - far), 0];
+  const out = new Float32Array(16);
+  for (let c = 0; c < 4; c++)
+    for (let r = 0; r < 4; r++) {
+      let x = 0;
+      for (let k = 0; k < 4; k++) x += proj[k * 4 + r] * view[c * 4 + k];
+      out[c * 4 + r] = x;
+    }
+  return out;
+}
+
+function shader(gl, kind, text) {
+  const sh = gl.createShader(kind);
+  gl.shaderSource(sh, text);
+  gl.compileShader(sh);
+  if (!gl.getShaderParameter(sh, gl.COMPILE_STATUS)) throw new Error("shader: " + gl.getShaderInfoLog(sh));
+  return sh;
+}
+
+function initWaters(canvas) {
+  const gl = canvas.getContext("webgl", { antialias: false, preserveDrawingBuffer: true });
+  if (!gl) return null;
+  if (!gl.getExtension("OES_standard_derivatives")) throw new Error("WebGL without OES_standard_derivatives");
+  const prog = gl.createProgram();
+  gl.attachShader(prog, shader(gl, gl.VERTEX_SHADER, VERTEX));
+  gl.attachShader(prog, shader(gl, gl.FRAGMENT_SHADER, FRAGMENT));
+  gl.linkProgram(prog);
+  if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) throw new Error("link: " + gl.getProgramInfoLog(prog));
+  gl.useProgram(prog);
+  const at = (n) => gl.getAttribLocation(prog, n), un = (n) => gl.getUniformLocation(prog, n);
+  const loc = { position: at("position"), normal: at("normal"), colour: at("colour") };
+  const u = {};
+  for (const n of ["model", "viewProj", "toLight", "eye", "specular", "power", "flatShade"]) u[n] = un(n);
+  const cam = scene.camera;
+  gl.uniformMatrix4fv(u.viewProj, false, viewProjection(cam, scene.size[0] / scene.size[1]));
+  gl.uniform3fv(u.toLight, norm(sub(scene.light.position, scene.light.focal_point)));
+  gl.uniform3fv(u.eye, cam.position);
+  gl.uniform1f(u.power, scene.specular_power);
+  gl.enable(gl.DEPTH_TEST);
+  const parts = scene.parts.map((p) => {
+    const buf = (data, target = gl.ARRAY_BUFFER, usage = gl.STATIC_DRAW) => {
+      const b = gl.createBuffer();
+      gl.bindBuffer(target, b);
+      gl.bufferData(target, data, usage);
+      return b;
+    };
+    const usage = p.moves ? gl.DYNAMIC_DRAW : gl.STATIC_DRAW;
+    return {
+      ...p,
+      count: p.faces.length,
+      vertices: p.points.length / 3,
+      position: buf(new Float32Array(p.points), gl.ARRAY_BUFFER, usage),
+      normal: p.smooth ? buf(new Float32Array(p.normals), gl.ARRAY_BUFFER, usage) : null,
+      colour: buf(new Uint8Array(p.colours)),
+      index: buf(new Uint16Array(p.faces), gl.ELEMENT_ARRAY_BUFFER),
+    };
+  });
+  return { gl, loc, u, parts };
+}
+
+function drawWaters(w, v) {
+  const { gl, loc, u, parts } = w;
+  const bg = scene.background;
+  gl.viewport(0, 0, scene.size[0], scene.size[1]);
+  gl.clearColor(bg[0] / 255, bg[1] / 255, bg[2] / 255, 1);
+  gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+  let i = 0;
+  for (const p of parts) {
+    gl.uniformMatrix4fv(u.model, false, v.subarray(i, i + 16));
+    i += 16;
+    const n = 3 * p.vertices;
+    gl.bindBuffer(gl.ARRAY_BUFFER, p.position);
+    if (p.moves) {
+      gl.bufferSubData(gl.ARRAY_BUFFER, 0, v.subarray(i, i + n));
+      i += n;
+    }
+    gl.vertexAttribPointer(loc.position, 3, gl.FLOAT, false, 0, 0);
+    gl.enableVertexAttribArray(loc.position);
+    if (p.smooth) {
+      gl.bindBuffer(gl.ARRAY_BUFFER, p.normal);
+      if (p.moves) {
+        gl.bufferSubData(gl.ARRAY_BUFFER, 0, v.subarray(i, i + n));
+        i += n;
+      }
+      gl.vertexAttribPointer(loc.normal, 3, gl.FLOAT, false, 0, 0);
+      gl.enableVertexAttribArray(loc.normal);
+    } else {
+      gl.disableVertexAttribArray(loc.normal);
+      gl.vertexAttrib3f(loc.normal, 0, 0, 1);
+    }
+    gl.bindBuffer(gl.ARRAY_BUFFER, p.colour);
+    gl.vertexAttribPointer(loc.colour, 3, gl.UNSIGNED_BYTE, true, 0, 0);
+    gl.enableVertexAttribArray(loc.colour);
+    gl.uniform1f(u.specular, p.specular);
+    gl.uniform1i(u.flatShade, p.smooth ? 0 : 1);
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, p.index);
+    gl.drawElements(gl.TRIANGLES, p.count, gl.UNSIGNED_SHORT, 0);
+  }
+  if (i !== v.length) throw new Error(`waters: ${v.length} numbers for a scene of ${i}`);
+}
+
+// ------------------------------------------------------------------------------------- performers
+
+function performer(name) {
+  let p = performers.get(name);
+  if (p) return p;
+  const fig = document.createElement("figure");
+  const caption = document.createElement("figcaption");
+  caption.textContent = name;
+  const row = document.createElement("div");
+  row.style.display = "flex";
+  row.style.gap = "8px";
+  fig.append(caption, row);
+  document.getElementById("faces").append(fig);
+  const c2 = document.createElement("canvas");
+  [c2.width, c2.height] = cartoonProgram.size;
+  c2.className = "cartoon";
+  row.append(c2);
+  p = { name, fig, row, cartoon: { canvas: c2, ctx: c2.getContext("2d") }, waters: null };
+  performers.set(name, p);
+  show();
+  return p;
+}
+
+function watersOf(p) {
+  if (p.waters === null && scene) {
+    const c3 = document.createElement("canvas");
+    [c3.width, c3.height] = scene.size;
+    c3.className = "waters";
+    p.row.append(c3);
+    p.waters = false; // tried once: a page without WebGL says so and goes on with the cartoon
+    const w = initWaters(c3);
+    stats.webgl = w !== null;
+    if (w === null) fail("this browser gives no WebGL context: the 3-D head cannot be drawn");
+    else {
+      const info = w.gl.getExtension("WEBGL_debug_renderer_info");
+      stats.renderer = info ? w.gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : w.gl.getParameter(w.gl.RENDERER);
+      p.waters = { canvas: c3, ...w };
+    }
+    show();
+  }
+  return p.waters;
+}
+
+function onFrame(buf) {
+  const m = parse(buf);
+  stats.messages++;
+  const recv = now();
+  const p = performer(m.name);
+  const before = stats.lastFrame[m.name];
+  // (the first message is the newest frame when the page joined: a gap after it is no loss)
+  if (before && before !== stats.first && m.seq > before.seq + 1) stats.lost += m.seq - before.seq - 1;
+  if (m.cartoon) drawCartoon(p.cartoon.ctx, m.cartoon);
+  if (m.waters) {
+    const w = watersOf(p);
+    if (w) drawWaters(w, m.waters);
+  }
+  const drawn = now();
+  stats.drawn++;
+  const entry = { name: m.name, seq: m.seq, frame: m.frame, sent: m.sent, recv, drawn, shown: null };
+  if (!before) stats.first = entry;
+  stats.lastFrame[m.name] = entry;
+  stats.log.push(entry);
+  if (stats.log.length > 20000) stats.log.splice(0, 5000);
+  requestAnimationFrame(() => { entry.shown = now(); }); // the frame after the draw: on screen
+}
+
+function show() {
+  for (const p of performers.values()) {
+    p.cartoon.canvas.style.display = face === "waters" ? "none" : "";
+    if (p.waters) p.waters.canvas.style.display = face === "cartoon" ? "none" : "";
+  }
+  for (const name of Object.keys(FACES)) document.getElementById(name).className = name === face ? "on" : "";
+}
+
+async function choose(name) {
+  face = name;
+  if (FACES[face] & WATERS && !scene) {
+    try {
+      scene = await getJSON("waters.json");
+    } catch (err) {
+      fail(err.message);
+      return;
+    }
+  }
+  history.replaceState(null, "", "?face=" + face);
+  show();
+  if (socket && socket.readyState === WebSocket.OPEN) socket.send("face=" + face);
+}
+
+function connect() {
+  socket = new WebSocket(`ws://${location.host}/ws?face=${face}`);
+  socket.binaryType = "arraybuffer";
+  socket.onopen = () => { stats.ready = true; };
+  socket.onmessage = (ev) => {
+    try {
+      onFrame(ev.data);
+    } catch (err) {
+      fail(err.message);
+    }
+    socket.send("ack"); // drawn: the server may send the next (it holds at most 2 unacknowledged)
+  };
+  socket.onclose = () => {
+    stats.ready = false;
+    document.getElementById("status").textContent = "disconnected: trying again";
+    setTimeout(connect, 1000);
+  };
+}
+
+function status() {
+  const t = now(), recent = stats.log.filter((e) => e.drawn > t - 1000);
+  const lags = recent.map((e) => e.drawn - e.sent).sort((a, b) => a - b);
+  const lag = lags.length ? lags[Math.floor(lags.length / 2)].toFixed(1) + " ms" : "-";
+  const last = Object.values(stats.lastFrame).map((e) => `${e.name} #${e.frame}`).join(", ");
+  if (!stats.errors.length)
+    document.getElementById("status").textContent =
+      `${recent.length} frames/s, lag ${lag}, ${stats.lost} dropped; ${last || "waiting for frames"}`;
+}
+
+async function start() {
+  for (const name of Object.keys(FACES)) document.getElementById(name).onclick = () => choose(name);
+  try {
+    cartoonProgram = await getJSON("cartoon.json");
+    if (FACES[face] & WATERS) scene = await getJSON("waters.json");
+  } catch (err) {
+    fail(err.message);
+    if (!cartoonProgram) return;
+  }
+  connect();
+  setInterval(status, 500);
+}
+
+start();

@@ -1,0 +1,313 @@
+"""fap-play --serve in a real headless browser (Debian's chromium and chromium-driver, driven by selenium),
+and its WebSocket from Python. The browser tests skip, saying why, where either is missing."""
+
+from __future__ import annotations
+
+import base64
+import importlib.util
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+import fap
+from fap.expressions import EXPRESSIONS
+from fap.frame import FapSequence, Frame
+from fap.high_level import low_level
+from players.cartoon import CartoonPlayer, shape_values
+from players.web import wire
+
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+    "--window-size=1400,700",
+]
+# Three held faces, 30 frames each at 30 fps: neutral, joy, and a head turn with a pitch, a roll and an
+# open jaw; the page's frame number says which one a picture shows.
+NEUTRAL, JOY, TURN = range(0, 30), range(30, 60), range(60, 90)
+
+
+def _browser_missing() -> str | None:
+    if importlib.util.find_spec("selenium") is None:
+        return "selenium is not installed (pip install 'mpeg4-fap[web]')"
+    for path, package in ((CHROMIUM, "chromium"), (DRIVER, "chromium-driver")):
+        if not Path(path).exists():
+            return f"{path} is missing: apt-get install {package} (.ci/run does)"
+    return None
+
+
+needs_browser = pytest.mark.skipif(_browser_missing() is not None, reason=str(_browser_missing()))
+
+
+def performance() -> FapSequence:
+    joy = {k: v for k, v in EXPRESSIONS["joy"].items() if k >= 3}
+    turn = {"head_yaw": 60000, "head_pitch": -25000, "head_roll": 20000, "open_jaw": 350}
+    frames = []
+    for i in range(90):
+        faps = {} if i in NEUTRAL else joy if i in JOY else turn
+        frames.append(Frame.from_faps(faps, index=i))
+    return FapSequence(frames, fps=30.0, name="test")
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory):
+    """fap-play serving the three faces (looped) on a free port: (url, the sequence as read back)."""
+    path = tmp_path_factory.mktemp("serve") / "faces.fap"
+    fap.write(performance(), path)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "commands.play", str(path), "--serve", "127.0.0.1:0"],
+        cwd=ROOT,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    line = proc.stderr.readline()
+    assert "serving http://127.0.0.1:" in line, line
+    url = line.split("serving ")[1].split()[0]
+    yield url, fap.read(path)
+    proc.send_signal(2)  # Ctrl-C: a clean end, with the summary
+    rest = proc.stderr.read()
+    assert proc.wait(10) == 130 and "frames served" in rest, rest
+
+
+def browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in FLAGS:
+        options.add_argument(flag)
+    options.add_argument("--user-data-dir=" + tempfile.mkdtemp(prefix="fap-chromium-"))
+    return webdriver.Chrome(service=Service(DRIVER), options=options)
+
+
+def wait_for(driver, script: str, timeout: float = 20.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = driver.execute_script(script)
+        if value:
+            return value
+        time.sleep(0.1)
+    errors = driver.execute_script("return window.fapStats ? fapStats.errors : 'no fapStats'")
+    raise AssertionError(f"timed out waiting for {script!r}; page errors: {errors}")
+
+
+def canvases(driver, kind: str) -> dict:
+    """The newest frame's number and the canvas as an RGB image, read in one turn of the page's event
+    loop (no message can be drawn in between)."""
+    got = driver.execute_script(
+        "const c = document.querySelector('canvas.' + arguments[0]);"
+        "const e = fapStats.log[fapStats.log.length - 1];"
+        "return {frame: e.frame, seq: e.seq, png: c.toDataURL('image/png')};",
+        kind,
+    )
+    raw = np.frombuffer(base64.b64decode(got["png"].split(",", 1)[1]), np.uint8)
+    got["image"] = cv2.cvtColor(cv2.imdecode(raw, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    return got
+
+
+def cartoon_difference(page: np.ndarray, python: np.ndarray) -> tuple[float, int, float]:
+    """(mean difference in levels, pixels off by more than 48 levels away from the Python picture's edges,
+    the share of pixels off by more than 32 levels)."""
+    d = np.abs(page.astype(int) - python.astype(int)).max(2)
+    edges = cv2.Canny(cv2.cvtColor(python, cv2.COLOR_RGB2GRAY), 10, 30)
+    band = cv2.dilate(edges, np.ones((5, 5), np.uint8)) > 0  # 2 pixels either side of an edge
+    return float(d.mean()), int(((d > 48) & ~band).sum()), float((d > 32).mean())
+
+
+def capture(driver, kind: str, wanted: dict[str, range], timeout: float = 30.0) -> dict:
+    """One picture of each held face (by the frame number drawn)."""
+    out = {}
+    end = time.monotonic() + timeout
+    while len(out) < len(wanted) and time.monotonic() < end:
+        got = canvases(driver, kind)
+        for name, frames in wanted.items():
+            # the middle of a held face: the frames either side are the same face
+            if name not in out and got["frame"] in frames[2:-2]:
+                out[name] = got
+        time.sleep(0.05)
+    assert len(out) == len(wanted), f"caught only {sorted(out)} in {timeout} s"
+    return out
+
+
+# ------------------------------------------------------------------------------------ the wire
+
+
+def test_the_wire_carries_the_python_cartoons_shapes_exactly(served):
+    """A Python viewer of the same WebSocket: each message parses, the sequence numbers count up, and the
+    cartoon's numbers are exactly what the Python cartoon draws for that frame."""
+    from websockets.sync.client import connect
+
+    url, seq = served
+    frames = {f.index: f for f in seq}
+    cartoon = CartoonPlayer(seq.conformation)
+    with connect(url.replace("http", "ws") + "ws?face=both") as ws:
+        got = []
+        for _ in range(40):
+            got.append(wire.parse(ws.recv(timeout=5)))
+            ws.send("ack")
+    seqs = [m["seq"] for m in got]
+    assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
+    for m in got[1:]:  # the first is the newest frame when it joined
+        f = frames[m["frame"]]
+        assert m["name"] == "test" and m["sections"] == wire.CARTOON | wire.WATERS
+        np.testing.assert_array_equal(m["cartoon"], shape_values(cartoon.shapes(low_level(f))))
+        yaw = f.get("head_yaw") or 0.0
+        assert m["pose"][1] == pytest.approx(yaw * 1e-5, abs=1e-6)
+        assert (np.isnan(m["faps"]) == ~f.mask).all()
+
+
+def test_a_stalled_viewer_loses_frames_and_nobody_waits_for_it(served):
+    """One viewer reads nothing for 3 s while another reads: the reader still gets about every frame; the
+    stalled one, when it reads again, finds frames dropped (sequence gaps), not a backlog."""
+    from websockets.sync.client import connect
+
+    url, _ = served
+    ws_url = url.replace("http", "ws") + "ws?face=waters"  # the 3-D head: 30 kB a frame fills buffers fast
+    with connect(ws_url) as stalled, connect(ws_url) as reader:
+        first = wire.parse(stalled.recv(timeout=5))["seq"]  # and no "ack": it draws nothing for 3 s
+        t0 = time.monotonic()
+        n = 0
+        while time.monotonic() - t0 < 3.0:
+            wire.parse(reader.recv(timeout=5))
+            reader.send("ack")
+            n += 1
+        assert n >= 0.8 * 90, f"the reader got {n} frames in 3 s of a 30 frames/s stream"
+        later = []
+        for _ in range(3):
+            later.append(wire.parse(stalled.recv(timeout=5))["seq"])
+            stalled.send("ack")
+    # the stalled viewer had its one frame and one more in flight; then the newest, 3 s of frames later
+    assert later[0] == first + 1 and later[1] - later[0] > 60, (first, later)
+
+
+# ---------------------------------------------------------------------------------- the browser
+
+
+@needs_browser
+def test_frames_arrive_and_the_face_moves(served):
+    url, _ = served
+    driver = browser()
+    try:
+        driver.get(url + "?face=cartoon")
+        wait_for(driver, "return fapStats.drawn >= 30")
+        log = driver.execute_script("return fapStats.log.map(e => e.seq)")
+        assert log == sorted(log) and len(set(log)) == len(log)
+        shots = capture(driver, "cartoon", {"neutral": NEUTRAL, "joy": JOY})
+        moved = np.abs(shots["neutral"]["image"].astype(int) - shots["joy"]["image"]).max(2) > 32
+        assert moved.sum() > 2000, "the joy face looks like the neutral one"
+        assert driver.execute_script("return fapStats.errors") == []
+    finally:
+        driver.quit()
+
+
+@needs_browser
+def test_the_canvas_matches_the_python_cartoon(served, tmp_path):
+    """The page's cartoon against the Python cartoon's picture of the same frame. The two draw the same
+    shapes at the same 1/16-pixel coordinates, but anti-alias differently (OpenCV's LINE_AA against
+    Skia's coverage; OpenCV's lines come out about half a pixel wider), so pixels on an edge may differ by
+    up to a whole colour step. Tolerance: a mean difference under 2 levels (of 255), under 2 % of pixels
+    off by more than 32 levels, and at most 30 pixels off by more than 48 levels farther than 2 pixels
+    from any edge. A shape out of place by a pixel, a wrong colour or a missing layer breaks the last
+    two at once, as the control (the same page against another frame) shows."""
+    url, seq = served
+    frames = {f.index: f for f in seq}
+    python = CartoonPlayer(seq.conformation)
+    driver = browser()
+    try:
+        driver.get(url + "?face=cartoon")
+        wait_for(driver, "return fapStats.drawn >= 5")
+        shots = capture(driver, "cartoon", {"neutral": NEUTRAL, "joy": JOY, "turn": TURN})
+    finally:
+        driver.quit()
+    for name, got in shots.items():
+        want = python.render(frames[got["frame"]])
+        cv2.imwrite(
+            str(tmp_path / f"{name}.png"), cv2.cvtColor(np.hstack([want, got["image"]]), cv2.COLOR_RGB2BGR)
+        )
+        mean, off_edges, share = cartoon_difference(got["image"], want)
+        assert mean < 2.0 and share < 0.02 and off_edges <= 30, (name, mean, off_edges, share, tmp_path)
+    # the control: the neutral page against the joy frame's Python picture fails the same test
+    other = python.render(frames[JOY[15]])
+    mean, off_edges, share = cartoon_difference(shots["neutral"]["image"], other)
+    assert off_edges > 300, (mean, off_edges, share)
+
+
+@needs_browser
+def test_two_viewers_at_once(served):
+    url, _ = served
+    a, b = browser(), browser()
+    try:
+        a.get(url + "?face=cartoon")
+        b.get(url + "?face=both")
+        script = "return fapStats.drawn"
+        wait_for(a, "return fapStats.drawn >= 5")
+        wait_for(b, "return fapStats.drawn >= 5")
+        start = a.execute_script(script), b.execute_script(script)
+        time.sleep(3.0)
+        got = a.execute_script(script) - start[0], b.execute_script(script) - start[1]
+        # 90 frames were sent to each in 3 s; a loaded 2-core machine may drop some, never most
+        assert min(got) >= 45, got
+        for d in (a, b):
+            assert d.execute_script("return fapStats.errors") == []
+    finally:
+        a.quit()
+        b.quit()
+
+
+@needs_browser
+def test_the_webgl_head_matches_the_python_waters_face(served, tmp_path):
+    """The 3-D head drawn by WebGL from the Python player's vertices, against pyvista's picture of the
+    same frame. Without a GPU, Chromium's WebGL runs on SwiftShader (software Vulkan under ANGLE); a build
+    without it gives no WebGL context and the check is skipped, saying so. Two rasterisers and two shaders
+    (VTK's and the page's, the same lighting model) differ at the silhouette and in rounding, so: the
+    head's outline (pixels not background) overlaps pyvista's by 97 % (intersection over union), and the
+    mean colour difference inside is under 6 levels."""
+    pytest.importorskip("pyvista")
+    from players.waters import BACKGROUND, WatersPlayer
+
+    url, seq = served
+    frames = {f.index: f for f in seq}
+    driver = browser()
+    try:
+        driver.get(url + "?face=waters")
+        wait_for(driver, "return fapStats.drawn >= 3 || fapStats.webgl === false")
+        if not driver.execute_script("return fapStats.webgl"):
+            pytest.skip(
+                "this Chromium gives no WebGL context (no SwiftShader fallback): "
+                + str(driver.execute_script("return fapStats.errors"))
+            )
+        renderer = driver.execute_script("return fapStats.renderer")
+        shots = capture(driver, "waters", {"neutral": NEUTRAL, "turn": TURN})
+        assert driver.execute_script("return fapStats.errors") == []
+    finally:
+        driver.quit()
+    print("WebGL renderer:", renderer)  # SwiftShader here, without a GPU
+    python = WatersPlayer(seq.conformation)
+    background = np.array(BACKGROUND)
+    for name, got in shots.items():
+        want = python.render(frames[got["frame"]])
+        cv2.imwrite(
+            str(tmp_path / f"{name}.png"), cv2.cvtColor(np.hstack([want, got["image"]]), cv2.COLOR_RGB2BGR)
+        )
+        a = np.abs(want.astype(int) - background).max(2) > 8
+        b = np.abs(got["image"].astype(int) - background).max(2) > 8
+        iou = (a & b).sum() / (a | b).sum()
+        inside = np.abs(want.astype(int) - got["image"]).max(2)[a & b].mean()
+        assert iou > 0.97 and inside < 6.0, (name, iou, inside, renderer, tmp_path)
+    turned = np.abs(shots["neutral"]["image"].astype(int) - shots["turn"]["image"]).max(2) > 32
+    assert turned.mean() > 0.05, "the head did not turn"
