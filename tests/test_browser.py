@@ -33,7 +33,7 @@ FLAGS = [
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
-    "--enable-unsafe-swiftshader",
+    "--enable-unsafe-swiftshader",  # WebGL on the CPU (SwiftShader) where there is no GPU
     "--window-size=1400,700",
 ]
 # Three held faces, 30 frames each at 30 fps: neutral, joy, and a head turn with a pitch, a roll and an

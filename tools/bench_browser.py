@@ -1,0 +1,152 @@
+"""The browser as the far end: frames shown per second and lag behind the Python receiver, N viewers.
+
+A live session on loopback: this script sends examples/hello.fap (looped) at 30 frames/s over UDP as
+fap-encode does (FBA planes, our datagrams); ``fap-play udp://:PORT --serve 127.0.0.1:0`` receives them
+and serves the page; N headless Chromiums (selenium) show it. Each page logs, per frame, the time the
+Python receiver had it (stamped into the message), and ``performance.timeOrigin + performance.now()``
+after drawing it and at the next animation frame (on screen); selenium reads the logs back. Same machine,
+same clock.
+
+    python tools/bench_browser.py --viewers 5 --seconds 20 --face cartoon
+"""
+
+from __future__ import annotations
+
+import argparse
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+import fap
+from fap.fba.streaming import FbaStream
+from fap.net.sender import UdpSender
+from fap.net.urls import parse_url
+
+ROOT = Path(__file__).resolve().parent.parent
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",  # WebGL on the CPU (SwiftShader) where there is no GPU
+    "--window-size=1400,700",
+]
+
+
+def browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = "/usr/bin/chromium"
+    for flag in FLAGS:
+        options.add_argument(flag)
+    options.add_argument("--user-data-dir=" + tempfile.mkdtemp(prefix="fap-bench-"))
+    return webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def send(port: int, fps: float, stop: threading.Event) -> None:
+    frames = list(fap.read(ROOT / "examples" / "hello.fap"))
+    stream = FbaStream(fps, flush_each_frame=True)
+    sender = UdpSender([parse_url(f"udp://127.0.0.1:{port}")])
+    t0 = time.perf_counter()
+    n = 0
+    while not stop.is_set():
+        delay = t0 + n / fps - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)
+        frame = frames[n % len(frames)]
+        chunk, intra = stream.encode(fap.Frame(frame.values, frame.mask, index=n))
+        sender.send(chunk, intra, n)
+        n += 1
+    sender.close()
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--viewers", type=int, default=5)
+    p.add_argument("--seconds", type=float, default=20.0)
+    p.add_argument("--face", choices=("cartoon", "waters", "both"), default="cartoon")
+    p.add_argument("--fps", type=float, default=30.0)
+    args = p.parse_args()
+    port = free_udp_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "commands.play", f"udp://:{port}", "--serve", "127.0.0.1:0"],
+        cwd=ROOT,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    stop = threading.Event()
+    drivers = []
+    try:
+        sender = threading.Thread(target=send, args=(port, args.fps, stop), daemon=True)
+        sender.start()
+        line = proc.stderr.readline()
+        if "serving " not in line:
+            raise SystemExit(f"fap-play --serve did not start: {line}")
+        url = line.split("serving ")[1].split()[0]
+        threading.Thread(target=proc.stderr.read, daemon=True).start()  # its progress lines, unread
+        for _ in range(args.viewers):
+            d = browser()
+            d.get(f"{url}?face={args.face}")
+            drivers.append(d)
+        time.sleep(3.0)  # every page has its scene and is drawing
+        start = time.time() * 1000
+        time.sleep(args.seconds)
+        end = time.time() * 1000
+        logs = [
+            d.execute_script("return fapStats.log.map(e => [e.seq, e.frame, e.sent, e.drawn, e.shown])")
+            for d in drivers
+        ]
+        errors = [d.execute_script("return fapStats.errors") for d in drivers]
+    finally:
+        stop.set()
+        for d in drivers:
+            d.quit()
+        proc.send_signal(2)
+        proc.wait(10)
+    period = 1000 / args.fps
+    print(
+        f"{args.viewers} viewers, {args.face}, {args.fps:g} frames/s sent over UDP, {args.seconds:g} s"
+        " measured (a shared, loaded 2-core machine)"
+    )
+    print("viewer  shown/s  dropped  lag drawn p50/p99/max ms   lag on screen p50/p99/max ms   frames")
+    all_screen = []
+    for k, log in enumerate(logs):
+        rows = np.array([r for r in log if r[2] >= start and r[2] < end and r[4] is not None], float)
+        seqs = rows[:, 0]
+        dropped = int((np.diff(seqs) - 1).sum())
+        drawn, screen = rows[:, 3] - rows[:, 2], rows[:, 4] - rows[:, 2]
+        all_screen.append(screen)
+        q = lambda x: "/".join(f"{v:.1f}" for v in (np.median(x), np.percentile(x, 99), x.max()))  # noqa: E731
+        print(
+            f"{k:>6}  {len(rows) / args.seconds:7.1f}  {dropped:7d}  {q(drawn):>24}   {q(screen):>28}"
+            f"   p99 {np.percentile(screen, 99) / period:.2f}"
+        )
+    screen = np.concatenate(all_screen)
+    within = (screen <= period).mean() * 100
+    print(
+        f"all: lag on screen p50 {np.median(screen):.1f} ms, p99 {np.percentile(screen, 99):.1f} ms"
+        f" ({np.percentile(screen, 99) / period:.2f} frames); {within:.1f} % of frames within one frame"
+        f" ({period:.1f} ms); page errors: {sum(map(len, errors))}"
+    )
+
+
+if __name__ == "__main__":
+    main()
