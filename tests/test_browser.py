@@ -189,10 +189,10 @@ def test_a_stalled_viewer_loses_frames_and_nobody_waits_for_it(served):
         assert n >= 0.8 * 90, f"the reader got {n} frames in 3 s of a 30 frames/s stream"
         later = []
         for _ in range(3):
+            stalled.send("ack")  # the frame before drawn, at last
             later.append(wire.parse(stalled.recv(timeout=5))["seq"])
-            stalled.send("ack")
-    # the stalled viewer had its one frame and one more in flight; then the newest, 3 s of frames later
-    assert later[0] == first + 1 and later[1] - later[0] > 60, (first, later)
+    # the stalled viewer had its one frame in flight; after its "ack", the newest, 3 s of frames later
+    assert later[0] - first > 60 and later[1] - later[0] < 10, (first, later)
 
 
 # ---------------------------------------------------------------------------------- the browser

@@ -333,7 +333,7 @@ function connect() {
     } catch (err) {
       fail(err.message);
     }
-    socket.send("ack"); // drawn: the server may send the next (it holds at most 2 unacknowledged)
+    socket.send("ack"); // drawn: the server may send the next (one unacknowledged frame at a time)
   };
   socket.onclose = () => {
     stats.ready = false;

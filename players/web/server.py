@@ -36,7 +36,7 @@ from . import wire
 FACES = {"cartoon": wire.CARTOON, "waters": wire.WATERS, "both": wire.CARTOON | wire.WATERS}
 #: Frames a viewer may have unacknowledged ("ack" after each drawn): a slow viewer is at most this
 #: many frames behind, whatever the sockets' buffers hold, and loses the frames in between.
-WINDOW = 2
+WINDOW = 1
 STATIC = {"/": ("index.html", "text/html"), "/face.js": ("face.js", "text/javascript")}
 
 

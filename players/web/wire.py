@@ -26,8 +26,8 @@ Then each section present, in bit order, as a uint32 count k and k float32:
 * waters: per part in ``waters.json``'s order, its 4 x 4 matrix (column-major, as WebGL takes it), then,
   for a part that moves, its vertices (x y z, model units), then, if it is smooth, its vertex normals.
 
-From the page to the server, text messages: ``ack`` after each frame drawn (the server sends a viewer at
-most two frames it has not acknowledged, and drops the frames in between for it), ``face=cartoon``,
+From the page to the server, text messages: ``ack`` after each frame drawn (the server sends a viewer
+no frame while one is unacknowledged, and drops the frames in between for it), ``face=cartoon``,
 ``face=waters`` or ``face=both`` to change what it is sent.
 """
 
