@@ -73,6 +73,7 @@ def serve(args) -> int:
         print(
             f"fap-play: {'interrupted: ' if interrupted else ''}{count(server.published, 'frame')} served"
             f" to {count(server.connections, 'viewer')} in {time.perf_counter() - start:.1f} s"
+            f" ({server.skipped} skipped: the next came before they were computed)"
             + (f" ({receiver.summary()})" if receiver is not None else ""),
             file=sys.stderr,
         )

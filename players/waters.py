@@ -121,6 +121,7 @@ class WatersPlayer(Player):
         self._rows = {name: np.array([m.feature[k] for k in pts]) for name, pts in GROUPS}
         self._scene = None
         self._parts: list[Part] | None = None
+        self._lid_at: dict[str, tuple[float, np.ndarray]] = {}  # lid -> (its edge's height, its vertices)
         # the mouth's inside: its points and how much each follows the jaw (made with the parts)
         self._inside_points: np.ndarray | None = None
         self._inside_weight: np.ndarray | None = None
@@ -264,8 +265,12 @@ class WatersPlayer(Player):
                 out.append((part.points, head @ spin))  # an eyeball turns about its centre
             else:
                 key = {"upper_l": "3.1", "lower_l": "3.3", "upper_r": "3.2", "lower_r": "3.4"}[part.name]
-                centre = self.mesh.eyes[side]["centre"]
-                out.append((lid_patch(centre, lids[key], part.name.startswith("upper"))[0], head))
+                at, pts = self._lid_at.get(key, (None, None))
+                if at != lids[key]:  # made again only when the lid moves (the same array otherwise)
+                    centre = self.mesh.eyes[side]["centre"]
+                    pts = lid_patch(centre, lids[key], part.name.startswith("upper"))[0]
+                    self._lid_at[key] = (lids[key], pts)
+                out.append((pts, head))
         return out
 
     def _build_scene(self):

@@ -37,7 +37,7 @@ def main() -> None:
         d = browser()
         try:
             d.get(url + "?face=both")
-            while d.execute_script("return fapStats.drawn") < 20:
+            while d.execute_script("return fapStats.drawn") < 150:
                 time.sleep(0.1)
             shot = Path(tmp) / "page.png"
             d.save_screenshot(str(shot))

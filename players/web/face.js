@@ -343,7 +343,7 @@ function connect() {
 }
 
 function status() {
-  const t = now(), recent = stats.log.filter((e) => e.drawn > t - 1000);
+  const t = now(), recent = stats.log.filter((e) => e.drawn > t - 1000 && e !== stats.first);
   const lags = recent.map((e) => e.drawn - e.sent).sort((a, b) => a - b);
   const lag = lags.length ? lags[Math.floor(lags.length / 2)].toFixed(1) + " ms" : "-";
   const last = Object.values(stats.lastFrame).map((e) => `${e.name} #${e.frame}`).join(", ");

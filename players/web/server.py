@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -70,7 +71,16 @@ class FaceServer:
         self._json: dict[str, bytes] = {"/cartoon.json": json.dumps(self.cartoon.program()).encode()}
         self.viewers: set[Viewer] = set()
         self.latest: dict[tuple[str, int], bytes] = {}  # (performer, sections) -> the newest message
-        self.published = 0
+        self.published = 0  # frames handed over
+        self.computed = 0  # and sent (the others were skipped: a newer one came first)
+        self.skipped = 0
+        self.failures = 0
+        self._due: dict[str, tuple] = {}
+        self._work = threading.Condition()
+        self._closing = False
+        self._normals: dict = {}
+        self._worker = threading.Thread(target=self._compute, daemon=True)
+        self._worker.start()
         self.connections = 0  # viewers that ever connected
         self._seq: dict[str, int] = {}
         self._loop = asyncio.new_event_loop()
@@ -101,11 +111,40 @@ class FaceServer:
     def publish(
         self, frame: Frame, name: str = "performer", sent_ms: float | None = None, time_s=None
     ) -> None:
-        """Send a frame to every viewer (the newest replaces one not yet sent). ``sent_ms``: when the
-        Python side had it (default now), for the page's lag."""
+        """Hand a frame over for every viewer; returns at once. ``sent_ms``: when the Python side had it
+        (default now), for the page's lag. The faces' numbers are computed in a thread of their own from
+        the newest frame: a frame that comes while the one before is still being computed replaces any
+        waiting (counted in :attr:`skipped`), so a source is never held up and nothing queues."""
         sent_ms = time.time() * 1000 if sent_ms is None else sent_ms
         seq = self._seq.get(name, 0)
         self._seq[name] = seq + 1
+        with self._work:
+            if name in self._due:
+                self.skipped += 1
+            self._due[name] = (frame, seq, sent_ms, time_s)
+            self._work.notify()
+        self.published += 1
+
+    def _compute(self) -> None:
+        while True:
+            with self._work:
+                while not self._due and not self._closing:
+                    self._work.wait()
+                if self._closing:
+                    return
+                name = next(iter(self._due))
+                frame, seq, sent_ms, time_s = self._due.pop(name)
+            try:
+                self._frame_messages(name, frame, seq, sent_ms, time_s)
+            except Exception as err:  # noqa: BLE001 - said once, on stderr; the server goes on
+                if not self.failures:
+                    print(
+                        f"fap-play: frame {frame.index} could not be drawn for the page: {err}",
+                        file=sys.stderr,
+                    )
+                self.failures += 1
+
+    def _frame_messages(self, name: str, frame: Frame, seq: int, sent_ms: float, time_s) -> None:
         wanted = {v.sections for v in list(self.viewers)} | {wire.CARTOON}
         body = {}
         if any(s & wire.CARTOON for s in wanted):
@@ -114,14 +153,14 @@ class FaceServer:
             from ..waters import vertex_normals
 
             w = self.waters()
-            values = wire.waters_values(w.parts(), w.pose(frame), vertex_normals)
+            values = wire.waters_values(w.parts(), w.pose(frame), vertex_normals, self._normals)
             body[wire.WATERS] = wire.section(values)
         t = frame.time if time_s is None else time_s
         messages = {}
         for s in wanted:
             head = wire.header(name, seq, frame, t or 0.0, sent_ms, head_rotation(frame), s)
             messages[s] = head + b"".join(body[bit] for bit in (wire.CARTOON, wire.WATERS) if s & bit)
-        self.published += 1
+        self.computed += 1
         self._loop.call_soon_threadsafe(self._deliver, name, messages)
 
     def _deliver(self, name: str, messages: dict[int, bytes]) -> None:
@@ -232,6 +271,10 @@ class FaceServer:
         return [(v.sent, v.dropped) for v in list(self.viewers)]
 
     def close(self) -> None:
+        with self._work:
+            self._closing = True
+            self._work.notify()
+        self._worker.join(5)
         if self._stop is not None and not self._stop.done():
             self._loop.call_soon_threadsafe(self._stop.set_result, None)
         self._thread.join(5)

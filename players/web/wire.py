@@ -67,15 +67,21 @@ def section(values: np.ndarray) -> bytes:
     return struct.pack("<I", len(v)) + v.tobytes()
 
 
-def waters_values(parts, posed, normals) -> np.ndarray:
-    """A Waters frame's numbers: per part its matrix (column-major), its vertices and normals if it moves."""
+def waters_values(parts, posed, normals, cache: dict | None = None) -> np.ndarray:
+    """A Waters frame's numbers: per part its matrix (column-major), its vertices and normals if it moves.
+    ``cache`` (part name -> (vertices, normals)) keeps the normals of a part whose vertices are the same
+    array as the frame before's (a still lid)."""
+    cache = {} if cache is None else cache
     out = []
     for part, (pts, matrix) in zip(parts, posed, strict=True):
         out.append(np.asarray(matrix, float).T.ravel())
         if part.moves:
             out.append(pts.ravel())
             if part.smooth:
-                out.append(normals(pts, part.faces).ravel())
+                before = cache.get(part.name)
+                if before is None or before[0] is not pts:
+                    before = cache[part.name] = (pts, normals(pts, part.faces))
+                out.append(before[1].ravel())
     return np.concatenate(out)
 
 
