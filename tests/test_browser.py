@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import base64
 import importlib.util
+import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -311,3 +313,122 @@ def test_the_webgl_head_matches_the_python_waters_face(served, tmp_path):
         assert iou > 0.97 and inside < 6.0, (name, iou, inside, renderer, tmp_path)
     turned = np.abs(shots["neutral"]["image"].astype(int) - shots["turn"]["image"]).max(2) > 32
     assert turned.mean() > 0.05, "the head did not turn"
+
+
+# ----------------------------------------------------------------------------- the command, live
+
+
+def fap_play(*args, timeout=30):
+    return subprocess.run(
+        [sys.executable, "-m", "commands.play", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def test_serve_refuses_what_does_not_go_with_it(tmp_path):
+    path = tmp_path / "s.fap"
+    fap.write(performance(), path)
+    r = fap_play(str(path), "--serve", "127.0.0.1:0", "-o", str(tmp_path / "x.mp4"))
+    assert r.returncode == 1 and "--serve shows the faces in browsers: -o does not go with it" in r.stderr
+    r = fap_play(str(path), "--serve", "nowhere")
+    assert r.returncode == 2 and "expected HOST:PORT" in r.stderr
+    with socket.socket() as busy:  # a port already taken: one line, exit 1
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        r = fap_play(str(path), "--serve", f"127.0.0.1:{busy.getsockname()[1]}")
+    assert r.returncode == 1 and "cannot listen" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_live_udp_session_reaches_the_page_socket():
+    """fap-play udp://:PORT --serve: frames sent as fap-encode sends them come out of the WebSocket, with
+    the performer's frame numbers, and the stream's end (--frames) ends the command."""
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    from fap.fba.streaming import FbaStream
+    from fap.net.sender import UdpSender
+    from fap.net.urls import parse_url
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "commands.play", f"udp://:{port}", "--serve", "127.0.0.1:0", "--frames", "60"],
+        cwd=ROOT,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = proc.stderr.readline().split("serving ")[1].split()[0]
+        stream = FbaStream(30.0, flush_each_frame=True)
+        sender = UdpSender([parse_url(f"udp://127.0.0.1:{port}")])
+        got = []
+        with connect(url.replace("http", "ws") + "ws?face=cartoon") as ws:
+            for n in range(60):
+                chunk, intra = stream.encode(Frame.from_faps({"open_jaw": 10 * n}, index=n))
+                sender.send(chunk, intra, n)
+                time.sleep(1 / 30)
+                try:
+                    while True:
+                        got.append(wire.parse(ws.recv(timeout=0)))
+                        ws.send("ack")
+                except TimeoutError:
+                    pass
+                except ConnectionClosed:  # the 60th frame ended the session
+                    break
+        sender.close()
+        assert proc.wait(20) == 0, proc.stderr.read()
+    finally:
+        proc.kill()
+    assert len(got) >= 40, len(got)
+    frames = [m["frame"] for m in got]
+    assert frames == sorted(frames) and frames[-1] >= 50
+    jaw = {m["frame"]: m["faps"][2] for m in got}
+    # the bitstream's quantiser: open_jaw's step is 4 (fap_quant 1), so within half a step
+    assert all(abs(v - 10 * k) <= 2 for k, v in jaw.items()), jaw
+
+
+@needs_browser
+def test_several_performers_and_the_face_toggle():
+    """Frames named for two performers get two faces on one page; the 3-D head button switches it."""
+    from players.web.server import FaceServer
+
+    server = FaceServer("127.0.0.1", 0)
+    stop = threading.Event()
+
+    def perform():
+        n = 0
+        while not stop.is_set():
+            for name, jaw in (("ann", 200), ("bob", 600)):
+                server.publish(Frame.from_faps({"open_jaw": jaw * (n % 2)}, index=n), name)
+            n += 1
+            time.sleep(1 / 30)
+
+    threading.Thread(target=perform, daemon=True).start()
+    driver = browser()
+    try:
+        driver.get(server.url)
+        wait_for(driver, "return document.querySelectorAll('figcaption').length == 2 && fapStats.drawn > 20")
+        names = driver.execute_script(
+            "return [...document.querySelectorAll('figcaption')].map(e => e.textContent)"
+        )
+        assert sorted(names) == ["ann", "bob"]
+        driver.find_element("id", "waters").click()
+        wait_for(
+            driver,
+            "return document.querySelectorAll('canvas.waters').length == 2 || fapStats.webgl === false",
+        )
+        if driver.execute_script("return fapStats.webgl"):
+            visible = driver.execute_script(
+                "return [...document.querySelectorAll('canvas')].map(c => [c.className, c.style.display])"
+            )
+            assert sorted(visible) == [["cartoon", "none"]] * 2 + [["waters", ""]] * 2
+            assert "face=waters" in driver.current_url
+        assert driver.execute_script("return fapStats.errors") == []
+    finally:
+        driver.quit()
+        stop.set()
+        server.close()

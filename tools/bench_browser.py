@@ -13,6 +13,7 @@ same clock.
 from __future__ import annotations
 
 import argparse
+import os
 import socket
 import subprocess
 import sys
@@ -85,6 +86,7 @@ def main() -> None:
     p.add_argument("--face", choices=("cartoon", "waters", "both"), default="cartoon")
     p.add_argument("--fps", type=float, default=30.0)
     args = p.parse_args()
+    load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else "?"
     port = free_udp_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "commands.play", f"udp://:{port}", "--serve", "127.0.0.1:0"],
@@ -111,7 +113,9 @@ def main() -> None:
         time.sleep(args.seconds)
         end = time.time() * 1000
         logs = [
-            d.execute_script("return fapStats.log.map(e => [e.seq, e.frame, e.sent, e.drawn, e.shown])")
+            d.execute_script(
+                "return fapStats.log.map(e => [e.seq, e.frame, e.sent, e.drawn, e.shown, e.recv])"
+            )
             for d in drivers
         ]
         errors = [d.execute_script("return fapStats.errors") for d in drivers]
@@ -126,7 +130,9 @@ def main() -> None:
         f"{args.viewers} viewers, {args.face}, {args.fps:g} frames/s sent over UDP, {args.seconds:g} s"
         " measured (a shared, loaded 2-core machine)"
     )
-    print("viewer  shown/s  dropped  lag drawn p50/p99/max ms   lag on screen p50/p99/max ms   frames")
+    print(f"load average at the start: {' '.join(load)} (on {os.cpu_count()} cores)")
+    print("viewer  shown/s  dropped  draw ms p50  lag drawn p50/p99/max ms", end="")
+    print("   lag on screen p50/p99/max ms   frames")
     all_screen = []
     for k, log in enumerate(logs):
         rows = np.array([r for r in log if r[2] >= start and r[2] < end and r[4] is not None], float)
@@ -135,8 +141,10 @@ def main() -> None:
         drawn, screen = rows[:, 3] - rows[:, 2], rows[:, 4] - rows[:, 2]
         all_screen.append(screen)
         q = lambda x: "/".join(f"{v:.1f}" for v in (np.median(x), np.percentile(x, 99), x.max()))  # noqa: E731
+        draw = np.median(rows[:, 3] - rows[:, 5])  # in the page: from the message's arrival to drawn
         print(
-            f"{k:>6}  {len(rows) / args.seconds:7.1f}  {dropped:7d}  {q(drawn):>24}   {q(screen):>28}"
+            f"{k:>6}  {len(rows) / args.seconds:7.1f}  {dropped:7d}  {draw:11.1f}"
+            f"  {q(drawn):>24}   {q(screen):>28}"
             f"   p99 {np.percentile(screen, 99) / period:.2f}"
         )
     screen = np.concatenate(all_screen)
