@@ -103,7 +103,8 @@ def main() -> None:
         if "serving " not in line:
             raise SystemExit(f"fap-play --serve did not start: {line}")
         url = line.split("serving ")[1].split()[0]
-        threading.Thread(target=proc.stderr.read, daemon=True).start()  # its progress lines, unread
+        said: list[str] = []  # its progress lines, and at the end its summary
+        threading.Thread(target=lambda: said.extend(proc.stderr), daemon=True).start()
         for _ in range(args.viewers):
             d = browser()
             d.get(f"{url}?face={args.face}")
@@ -125,6 +126,7 @@ def main() -> None:
             d.quit()
         proc.send_signal(2)
         proc.wait(10)
+        time.sleep(0.2)
     period = 1000 / args.fps
     print(
         f"{args.viewers} viewers, {args.face}, {args.fps:g} frames/s sent over UDP, {args.seconds:g} s"
@@ -154,6 +156,7 @@ def main() -> None:
         f" ({np.percentile(screen, 99) / period:.2f} frames); {within:.1f} % of frames within one frame"
         f" ({period:.1f} ms); page errors: {sum(map(len, errors))}"
     )
+    print("the server:", said[-1].strip() if said else "(said nothing)")
 
 
 if __name__ == "__main__":
