@@ -222,10 +222,11 @@ def test_the_canvas_matches_the_python_cartoon(served, tmp_path):
     """The page's cartoon against the Python cartoon's picture of the same frame. The two draw the same
     shapes at the same 1/16-pixel coordinates, but anti-alias differently (OpenCV's LINE_AA against
     Skia's coverage; OpenCV's lines come out about half a pixel wider), so pixels on an edge may differ by
-    up to a whole colour step. Tolerance: a mean difference under 2 levels (of 255), under 2 % of pixels
-    off by more than 32 levels, and at most 30 pixels off by more than 48 levels farther than 2 pixels
-    from any edge. A shape out of place by a pixel, a wrong colour or a missing layer breaks the last
-    two at once, as the control (the same page against another frame) shows."""
+    up to a whole colour step. Measured: a mean difference of 0.9 levels (of 255), 0.95 % of pixels off by
+    more than 32 levels, none off by more than 48 levels farther than 2 pixels from an edge. Tolerance:
+    mean under 1.5, under 1.5 % off by more than 32, at most 30 pixels off by more than 48 away from the
+    edges. A shape out of place, a wrong colour or a missing layer breaks them, as the control (the
+    neutral page against the joy frame's picture: mean 2.3, 1.9 %, 846 pixels) shows."""
     url, seq = served
     frames = {f.index: f for f in seq}
     python = CartoonPlayer(seq.conformation)
@@ -242,10 +243,12 @@ def test_the_canvas_matches_the_python_cartoon(served, tmp_path):
             str(tmp_path / f"{name}.png"), cv2.cvtColor(np.hstack([want, got["image"]]), cv2.COLOR_RGB2BGR)
         )
         mean, off_edges, share = cartoon_difference(got["image"], want)
-        assert mean < 2.0 and share < 0.02 and off_edges <= 30, (name, mean, off_edges, share, tmp_path)
+        print(f"{name}: mean {mean:.2f} levels, {off_edges} pixels off the edges, {share:.2%} off by > 32")
+        assert mean < 1.5 and share < 0.015 and off_edges <= 30, (name, mean, off_edges, share, tmp_path)
     # the control: the neutral page against the joy frame's Python picture fails the same test
     other = python.render(frames[JOY[15]])
     mean, off_edges, share = cartoon_difference(shots["neutral"]["image"], other)
+    print(f"control: mean {mean:.2f} levels, {off_edges} pixels off the edges, {share:.2%} off by > 32")
     assert off_edges > 300, (mean, off_edges, share)
 
 
@@ -275,10 +278,11 @@ def test_two_viewers_at_once(served):
 def test_the_webgl_head_matches_the_python_waters_face(served, tmp_path):
     """The 3-D head drawn by WebGL from the Python player's vertices, against pyvista's picture of the
     same frame. Without a GPU, Chromium's WebGL runs on SwiftShader (software Vulkan under ANGLE); a build
-    without it gives no WebGL context and the check is skipped, saying so. Two rasterisers and two shaders
-    (VTK's and the page's, the same lighting model) differ at the silhouette and in rounding, so: the
-    head's outline (pixels not background) overlaps pyvista's by 97 % (intersection over union), and the
-    mean colour difference inside is under 6 levels."""
+    without it gives no WebGL context and the check is skipped, saying so (Chromium 150 needs
+    --enable-unsafe-swiftshader for it). Two rasterisers and two shaders (VTK's on Mesa and the page's,
+    the same lighting model) may differ at the silhouette and in rounding. Measured: the outlines (pixels
+    not background) overlap by 0.9999 (intersection over union), the colours inside differ by 0.06-0.14
+    levels on average. Tolerance: overlap over 0.99, mean difference under 2 levels."""
     pytest.importorskip("pyvista")
     from players.waters import BACKGROUND, WatersPlayer
 
@@ -310,7 +314,8 @@ def test_the_webgl_head_matches_the_python_waters_face(served, tmp_path):
         b = np.abs(got["image"].astype(int) - background).max(2) > 8
         iou = (a & b).sum() / (a | b).sum()
         inside = np.abs(want.astype(int) - got["image"]).max(2)[a & b].mean()
-        assert iou > 0.97 and inside < 6.0, (name, iou, inside, renderer, tmp_path)
+        print(f"{name}: outline overlap {iou:.4f}, mean colour difference inside {inside:.2f} levels")
+        assert iou > 0.99 and inside < 2.0, (name, iou, inside, renderer, tmp_path)
     turned = np.abs(shots["neutral"]["image"].astype(int) - shots["turn"]["image"]).max(2) > 32
     assert turned.mean() > 0.05, "the head did not turn"
 
