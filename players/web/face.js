@@ -333,17 +333,7 @@ function connect() {
     } catch (err) {
       fail(err.message);
     }
-    // On screen: the server may send the next (one unacknowledged frame at a time). Acknowledged at the
-    // next animation frame, so that a page whose drawing lags (software WebGL) is sent no more than it
-    // shows; after 100 ms at the latest (a page whose animation frames are throttled).
-    let acked = false;
-    const s = ev.target;
-    const ack = () => {
-      if (!acked && s.readyState === WebSocket.OPEN) s.send("ack");
-      acked = true;
-    };
-    requestAnimationFrame(ack);
-    setTimeout(ack, 100);
+    ev.target.send("ack"); // drawn: the server may send the next (one unacknowledged frame at a time)
   };
   socket.onclose = () => {
     stats.ready = false;

@@ -26,7 +26,7 @@ Then each section present, in bit order, as a uint32 count k and k float32:
 * waters: per part in ``waters.json``'s order, its 4 x 4 matrix (column-major, as WebGL takes it), then,
   for a part that moves, its vertices (x y z, model units), then, if it is smooth, its vertex normals.
 
-From the page to the server, text messages: ``ack`` after each frame shown (drawn, at the next animation frame) (the server sends a viewer
+From the page to the server, text messages: ``ack`` after each frame drawn (the server sends a viewer
 no frame while one is unacknowledged, and drops the frames in between for it), ``face=cartoon``,
 ``face=waters`` or ``face=both`` to change what it is sent.
 """
