@@ -9,6 +9,8 @@ shift = 4).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
@@ -88,9 +90,6 @@ class CartoonPlayer(Player):
         self.background = np.empty((h, w, 3), np.uint8)
         self.background[:] = BACK
         self.order: list[str] = []  # the layers drawn, in order (tests check it)
-        self._cheek_depth = float(
-            (self.neutral[self.index["3.7"], 2] + self.neutral[self.index["3.12"], 2]) / 2
-        )
         i = self.index
         # The outer eyelid points follow the lid centre (CharToon's dependent control points).
         self._lid_follow = [
@@ -111,61 +110,48 @@ class CartoonPlayer(Player):
         c = self.contours[name]
         return c.weights @ px[c.rows]
 
+    def turned(self, frame: Frame) -> bool:
+        """Whether the head turns out of the picture's plane (then its silhouette is drawn)."""
+        pitch, yaw, _ = self.head_rotation(frame)
+        return bool(pitch or yaw)
+
     def silhouette(self, frame: Frame, unposed: np.ndarray) -> np.ndarray:
         """The outline of the turned head (pixels): the outline's curve posed (as the cheeks' profile:
-        :meth:`Player.posed`), and its convex hull, since a turn can still cross the curve over itself
-        where its points lie at different depths. Frontal, it is the outline itself."""
+        :meth:`Player.posed`), its convex hull (a turn can still cross the curve over itself where its
+        points lie at different depths), resampled evenly to the curve's own number of points (the
+        browser page's program has one count per shape). Frontal, it is the outline itself."""
         curve = self.contours["face"].weights @ unposed[self.contours["face"].rows]
         px = self.to_pixels(self.posed(curve, frame))
-        return cv2.convexHull(px.astype(np.float32))[:, 0].astype(float)
+        hull = cv2.convexHull(px.astype(np.float32))[:, 0].astype(float)
+        ring = np.vstack([hull, hull[:1]])
+        along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ring, axis=0), axis=1))])
+        at = np.linspace(0.0, along[-1], len(curve), endpoint=False)
+        return np.column_stack([np.interp(at, along, ring[:, 0]), np.interp(at, along, ring[:, 1])])
 
-    def draw(self, frame: Frame) -> np.ndarray:
-        img = self.background.copy()
+    def shapes(self, frame: Frame) -> list[Shape]:
+        """The picture as data, back to front, in pixels: what :meth:`draw` rasterises with OpenCV and
+        the browser page (``players/web``) with a 2-D canvas. Coordinates are already rounded to the
+        1/16 pixel OpenCV draws at, widths and radii as OpenCV takes them (whole pixels, 1/16 pixel)."""
         unposed = self.control_points(frame, pose=False)
-        pts = self.posed(unposed, frame)
-        px = self.to_pixels(pts)
+        px = self.to_pixels(self.posed(unposed, frame))
         s = self.scale
-        self.order = []
+        out: list[Shape] = []
 
         def fill(poly, colour, layer):
-            cv2.fillPoly(img, [np.round(poly * 16).astype(np.int32)], colour, cv2.LINE_AA, 4)
-            if not self.order or self.order[-1] != layer:
-                self.order.append(layer)
+            out.append(Shape("fill", layer, colour, _q(poly)))
 
         def line(poly, colour, width, layer, closed=False):
-            cv2.polylines(
-                img,
-                [np.round(poly * 16).astype(np.int32)],
-                closed,
-                colour,
-                max(1, int(width)),
-                cv2.LINE_AA,
-                4,
-            )
-            if not self.order or self.order[-1] != layer:
-                self.order.append(layer)
+            out.append(Shape("line", layer, colour, _q(poly), width=max(1, int(width)), closed=closed))
 
-        pitch, yaw, _ = self.head_rotation(frame)
-        turned = bool(pitch or yaw)
         # Turned, the outline's points (chin, jaw, ears, hair line) lie at different depths and their
-        # projection crosses itself: the head's silhouette is drawn instead.
-        outline = self.silhouette(frame, unposed) if turned else self._curve(px, "face")
-        fill(outline, SKIN, "face")
+        # projection crosses itself: the head's silhouette is drawn instead. Whatever is drawn after the
+        # face is clipped to it (a far cheek's blush, a far eye: hidden by the head).
+        fill(self.silhouette(frame, unposed) if self.turned(frame) else self._curve(px, "face"), SKIN, "face")
         for cheek in ("5.1", "5.2"):
             c = px[self.index[cheek]]
-            cv2.ellipse(
-                img,
-                (int(c[0] * 16), int(c[1] * 16)),
-                (int(1.2 * s * 16), int(0.8 * s * 16)),
-                0,
-                0,
-                360,
-                CHEEK,
-                -1,
-                cv2.LINE_AA,
-                4,
-            )
-        self.order.append("cheeks")
+            centre = np.array([[int(c[0] * 16), int(c[1] * 16)]]) / 16
+            axes = (int(1.2 * s * 16) / 16, int(0.8 * s * 16) / 16)
+            out.append(Shape("ellipse", "cheeks", CHEEK, centre, radii=axes))
         neutral_px = self.to_pixels(self.posed(self.neutral.copy(), frame))
         for side in ("l", "r"):
             fill(self._curve(neutral_px, f"eye_{side}"), WHITE, "eyes")
@@ -179,11 +165,10 @@ class CartoonPlayer(Player):
             if m[pitch_i]:
                 c[1] += eye_r * np.sin(v[pitch_i] * AU)
             pupil = iris_r / 3 + (v[dilate_i] * self.fapu.unit("IRISD") * s / 2 if m[dilate_i] else 0)
-            cv2.circle(img, (int(c[0] * 16), int(c[1] * 16)), int(iris_r * 16), IRIS, -1, cv2.LINE_AA, 4)
-            cv2.circle(
-                img, (int(c[0] * 16), int(c[1] * 16)), int(max(pupil, 0.5) * 16), PUPIL, -1, cv2.LINE_AA, 4
-            )
-        self.order.append("irises")
+            centre = np.array([[int(c[0] * 16), int(c[1] * 16)]]) / 16
+            out.append(Shape("circle", "irises", IRIS, centre, radii=(int(iris_r * 16) / 16,) * 2))
+            r = int(max(pupil, 0.5) * 16) / 16
+            out.append(Shape("circle", "irises", PUPIL, centre, radii=(r, r)))
         up = np.array([0, -1.2 * s])
         for side in ("l", "r"):
             lid = self._curve(px, f"lid_{side}")  # the upper lid's edge, where 3.1 / 3.2 now are
@@ -198,15 +183,31 @@ class CartoonPlayer(Player):
         mouth = self._curve(px, "mouth")
         fill(mouth, MOUTH, "mouth")
         line(mouth, MOUTH, 0.08 * s, "mouth", closed=True)
-        if turned:  # what turned past the silhouette (a far cheek's blush, a far eye) is hidden by it
-            img = self._inside(img, outline)
+        return out
+
+    def draw(self, frame: Frame) -> np.ndarray:
+        img = self.background.copy()
+        shapes = self.shapes(frame)
+        for sh in shapes:
+            c = np.round(sh.points * 16).astype(np.int32)
+            if sh.kind == "fill":
+                cv2.fillPoly(img, [c], sh.colour, cv2.LINE_AA, 4)
+            elif sh.kind == "line":
+                cv2.polylines(img, [c], sh.closed, sh.colour, sh.width, cv2.LINE_AA, 4)
+            elif sh.kind == "ellipse":
+                axes = (round(sh.radii[0] * 16), round(sh.radii[1] * 16))
+                cv2.ellipse(img, tuple(c[0]), axes, 0, 0, 360, sh.colour, -1, cv2.LINE_AA, 4)
+            else:
+                cv2.circle(img, tuple(c[0]), round(sh.radii[0] * 16), sh.colour, -1, cv2.LINE_AA, 4)
+        self.order = [sh.layer for i, sh in enumerate(shapes) if i == 0 or shapes[i - 1].layer != sh.layer]
+        if self.turned(frame):  # clipped to the face (the first shape), as the page does it
+            img = self._inside(img, shapes[0].points)
         return img
 
     def _inside(self, img: np.ndarray, outline: np.ndarray) -> np.ndarray:
         """``img`` within the outline (anti-aliased edge), the background beyond it."""
-        x0, y0 = np.floor(outline.min(0)).astype(int).clip(0) - 2
+        x0, y0 = np.maximum(np.floor(outline.min(0)).astype(int) - 2, 0)
         x1, y1 = np.ceil(outline.max(0)).astype(int) + 2
-        x0, y0 = max(x0, 0), max(y0, 0)
         x1, y1 = min(x1, img.shape[1]), min(y1, img.shape[0])
         cover = np.zeros(img.shape[:2], np.uint8)
         cv2.fillPoly(cover, [np.round(outline * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
@@ -215,3 +216,53 @@ class CartoonPlayer(Player):
         box = img[y0:y1, x0:x1].astype(np.float32)
         out[y0:y1, x0:x1] = (box * a + out[y0:y1, x0:x1] * (1 - a) + 0.5).astype(np.uint8)
         return out
+
+    def program(self) -> dict:
+        """What stays the same from frame to frame, as JSON for the browser page: the image size and
+        background, and each shape's kind, layer, colour, width and number of points, in drawing order.
+        A frame then needs only :func:`shape_values` (the numbers that move)."""
+        return {
+            "size": list(self.size),
+            "background": list(BACK),
+            "layers": list(LAYERS),
+            "shapes": [
+                {
+                    "kind": sh.kind,
+                    "layer": sh.layer,
+                    "colour": list(sh.colour),
+                    "points": len(sh.points),
+                    "width": sh.width,
+                    "closed": sh.closed,
+                }
+                for sh in self.shapes(Frame())
+            ],
+        }
+
+
+@dataclass
+class Shape:
+    """One thing drawn: a filled polygon, a polyline, a filled ellipse or circle (pixels)."""
+
+    kind: str  # "fill", "line", "ellipse", "circle"
+    layer: str
+    colour: tuple[int, int, int]
+    points: np.ndarray  # N x 2 (a polygon, a polyline) or 1 x 2 (a centre)
+    radii: tuple[float, float] = (0.0, 0.0)  # an ellipse's axes, a circle's radius twice
+    width: int = 0  # a line's width in whole pixels
+    closed: bool = False
+
+
+def shape_values(shapes: list[Shape]) -> np.ndarray:
+    """A frame's shapes as one float32 array, in drawing order: each shape's points (x, y, ...), then,
+    for an ellipse or a circle, its two radii. The page reads it back by the :meth:`program`."""
+    parts = []
+    for sh in shapes:
+        parts.append(sh.points.ravel())
+        if sh.kind in ("ellipse", "circle"):
+            parts.append(np.asarray(sh.radii, float))
+    return np.concatenate(parts).astype(np.float32)
+
+
+def _q(poly: np.ndarray) -> np.ndarray:
+    """Points on OpenCV's 1/16-pixel grid, where it draws them."""
+    return np.round(poly * 16) / 16

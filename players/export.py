@@ -1,6 +1,6 @@
 """The Waters head written out as meshes: a glTF 2.0 animation, or one OBJ / PLY file per frame.
 
-* ``-o anim.glb`` (or ``.gltf``): one scene, the head as it is drawn (face, mouth inside, eyeballs, lids),
+* ``-o anim.glb`` (or ``.gltf``): one scene, the head as it is drawn (the Waters face's parts),
   animated over the stream's time. A glTF file cannot say "these vertices, frame by frame", so the
   motion of each deforming part is compressed into morph targets: the frames' displacements from the
   neutral head are factored (SVD) and the fewest components kept that reproduce every vertex of every
@@ -20,14 +20,15 @@ import base64
 import json
 import struct
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from fap.errors import FapError
 from fap.frame import Frame
 from fap.io import atomic_write
+from fap.limits import shown
 
-from .mesh import Part
 from .waters import WatersPlayer, vertex_normals
 
 #: the largest error (in the face's working units, cm) a morph-target animation may leave at any vertex
@@ -59,13 +60,21 @@ def open_mesh_sink(target: str, fps: float, player: WatersPlayer):
     return MeshFrames(target, player)
 
 
-def posed(player: WatersPlayer, frame: Frame) -> list[Part]:
+class Posed(NamedTuple):
+    """One part of the head for a frame, every motion applied, in the output frame."""
+
+    name: str
+    points: np.ndarray
+    faces: np.ndarray
+    colours: np.ndarray
+
+
+def posed(player: WatersPlayer, frame: Frame) -> list[Posed]:
     """A frame's parts with every motion applied, in the output frame."""
-    head = player.mesh.to_output @ player.head_matrix(frame)
     out = []
-    for part in player.parts(frame):
-        m = head @ part.matrix
-        out.append(Part(part.name, part.points @ m[:3, :3].T + m[:3, 3], part.faces, part.colours))
+    for part, (points, matrix) in zip(player.parts(), player.pose(frame), strict=True):
+        m = player.mesh.to_output @ matrix
+        out.append(Posed(part.name, points @ m[:3, :3].T + m[:3, 3], part.faces, part.colours))
     return out
 
 
@@ -107,17 +116,20 @@ class GltfAnimation:
         self.shapes: dict[str, list[np.ndarray]] = {}
         self.turns: dict[str, list[np.ndarray]] = {}
         self.poses: list[np.ndarray] = []
-        self.neutral = {p.name: p for p in player.parts(Frame())}
+        self.neutral = {p.name: p for p in player.parts()}
         self.report = ""
 
     def write(self, frame: Frame, t: float | None = None) -> None:
         self.times.append(len(self.times) / self.fps if t is None else t)
+        frame = shown(frame)
         self.poses.append(self.player.head_matrix(frame))
-        for part in self.player.parts(frame):
-            if part.name.startswith("eye_"):
-                self.turns.setdefault(part.name, []).append(part.matrix[:3, :3])
+        for part, (points, _) in zip(self.player.parts(), self.player.pose(frame), strict=True):
+            if part.name.startswith("ball_"):  # an eyeball: its own turn, inside the head
+                self.turns.setdefault(part.name, []).append(
+                    self.player.eye_matrix(frame, part.name[-1])[:3, :3]
+                )
             else:
-                self.shapes.setdefault(part.name, []).append(part.points)
+                self.shapes.setdefault(part.name, []).append(points)
 
     def close(self) -> None:
         if not self.times:
@@ -264,7 +276,7 @@ def glb_document(anim: GltfAnimation) -> bytes:
         animate(head, "translation", poses[:, :3, 3])
     errors = []
     for name, part in anim.neutral.items():
-        if name.startswith("eye_"):
+        if name.startswith("ball_"):
             centre = player.mesh.eyes[name[-1]]["centre"]
             node = b.node({"name": name, "translation": centre.tolist()}, head)
             mesh = _mesh(b, name, part.points - centre, part.faces, part.colours)

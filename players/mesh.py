@@ -89,18 +89,6 @@ class FaceMesh:
     to_output: np.ndarray = field(default_factory=lambda: np.diag([0.01, 0.01, 0.01, 1.0]))
 
 
-@dataclass
-class Part:
-    """One piece of a posed head (face, mouth inside, an eyeball, a lid): vertices in the head's frame,
-    triangles, sRGB vertex colours, and its own motion inside the head (an eyeball's turn)."""
-
-    name: str
-    points: np.ndarray
-    faces: np.ndarray
-    colours: np.ndarray
-    matrix: np.ndarray = field(default_factory=lambda: np.eye(4))
-
-
 def build_face() -> FaceMesh:
     xs, ys = _columns(), _rows()
     gx, gy = np.meshgrid(xs, ys)

@@ -16,6 +16,7 @@ Per frame, as the seed does it:
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -29,16 +30,7 @@ from fap.pose import rotation
 from .base import Player
 from .deform import displacements, head_rotation
 from .face import default_points
-from .mesh import (
-    EYEBALL_RADIUS,
-    INNER_CORNER,
-    LID,
-    MOUTH_Y,
-    FaceMesh,
-    Part,
-    build_face,
-    lid_patch,
-)
+from .mesh import EYEBALL_RADIUS, INNER_CORNER, LID, MOUTH_Y, FaceMesh, build_face, lid_patch
 from .muscles import face_muscles, fold_free_limit, solve_contractions
 
 MOUTH_POINTS = (
@@ -66,6 +58,27 @@ GROUPS = (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS), ("eyes", CHEEK_POINTS
 JAW_JOINT = np.array([0.0, -1.5, -1.5])  # the axis through both jaw joints runs along x through here
 BACKGROUND = (40, 60, 80)
 LID_POINTS = {"l": ("3.1", "3.3"), "r": ("3.2", "3.4")}  # upper, lower lid edge
+#: The camera and the one light (a directional "scene light" from its position to its focal point).
+CAMERA = {
+    "position": (0.0, 0.3, 80.0),
+    "focal_point": (0.0, 0.3, 5.0),
+    "up": (0.0, 1.0, 0.0),
+    "view_angle": 15.5,
+}
+LIGHT = ((15.0, 25.0, 80.0), (0.0, 0.0, 5.0))
+
+
+@dataclass
+class Part:
+    """One mesh of the scene: the face, the mouth's inside, an eyeball, an eyelid."""
+
+    name: str
+    points: np.ndarray  # V x 3, neutral (model units, cm)
+    faces: np.ndarray  # F x 3
+    colours: np.ndarray  # V x 3 uint8
+    specular: float
+    smooth: bool  # shaded with vertex normals (else flat)
+    moves: bool  # its vertices change from frame to frame (else only its matrix)
 
 
 def _smooth(t: np.ndarray) -> np.ndarray:
@@ -128,11 +141,11 @@ class WatersPlayer(Player):
         }
         self._rows = {name: np.array([m.feature[k] for k in pts]) for name, pts in GROUPS}
         self._scene = None
-        # the mouth's inside: its points and how much each follows the jaw (made with the scene)
+        self._parts: list[Part] | None = None
+        self._lid_at: dict[str, tuple[float, np.ndarray]] = {}  # lid -> (its edge's height, its vertices)
+        # the mouth's inside: its points and how much each follows the jaw (made with the parts)
         self._inside_points: np.ndarray | None = None
         self._inside_weight: np.ndarray | None = None
-        self._inside_moved = False
-        self._lid_at: dict[str, float] = {}
         self._jacobians: dict[str, np.ndarray] = {}  # muscle vectors at the feature points, when fixed
         self._jaw_now = False
         self.contractions: dict[str, float] = {}
@@ -250,64 +263,6 @@ class WatersPlayer(Player):
 
     # ------------------------------------------------------------------------------ rendering
 
-    def _build_scene(self):
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")  # no X attempt
-        # pyvista and VTK load (0.6 s) only when a Waters face is made, and a missing one is said here
-        try:
-            import pyvista as pv
-        except ImportError as err:
-            raise FapError(f"the waters player needs pyvista ({err}): pip install pyvista") from None
-        from vtkmodules.util.numpy_support import vtk_to_numpy
-        from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
-
-        pv.global_theme.multi_samples = 0
-        pl = pv.Plotter(off_screen=True, window_size=self.size, lighting="none")
-        pl.set_background([c / 255 for c in BACKGROUND])
-        # One light, not pyvista's five-light kit: software OpenGL pays for every light at every pixel.
-        pl.add_light(pv.Light(position=(15, 25, 80), focal_point=(0, 0, 5), light_type="scene light"))
-        m = self.mesh
-
-        def add(points, faces, colours, smooth=True, specular=0.1):
-            mesh = pv.PolyData(points.copy(), np.hstack([np.full((len(faces), 1), 3), faces]).ravel())
-            mesh.point_data["rgb"] = colours
-            if smooth:  # normals of our own, recomputed per frame: cheaper than a VTK normals filter
-                mesh.point_data["Normals"] = vertex_normals(points, faces)
-                mesh.point_data.active_normals_name = "Normals"
-            actor = pl.add_mesh(mesh, scalars="rgb", rgb=True, specular=specular)
-            if smooth:
-                actor.prop.interpolation = "gouraud"
-            return mesh, actor
-
-        face = add(m.points, m.faces, m.colours, specular=0.0)[0]
-        eyes = {}
-        for side, eye in m.eyes.items():
-            _, ball = add(eye["points"], eye["faces"], eye["colours"], specular=0.3)
-            lids = []
-            for upper in (True, False):
-                edge = eye["centre"][1] + (eye["opening"] if upper else -eye["opening"])
-                lp, lf = lid_patch(eye["centre"], edge, upper)
-                lids.append(add(lp, lf, np.tile(LID, (len(lp), 1)).astype(np.uint8))[0])
-            eyes[side] = (ball, lids, lf)
-        ip, if_, ic = m.cavity if m.cavity is not None else (np.zeros((0, 3)), np.zeros((0, 3), int), None)
-        inside = add(ip, if_, ic, smooth=False)[0] if len(if_) else None
-        cam = pl.camera
-        cam.position = (0.0, 0.3, 80.0)
-        cam.focal_point = (0.0, 0.3, 5.0)
-        cam.up = (0.0, 1.0, 0.0)
-        cam.view_angle = 15.5
-        pl.render()
-        self._inside_points = ip
-        self._inside_weight = _inside_share(ip)
-        self._scene = {
-            "plotter": pl,
-            "face": face,
-            "inside": inside,
-            "eyes": eyes,
-            "actors": list(pl.renderer.actors.values()),
-            "pixels": vtkUnsignedCharArray(),
-            "to_numpy": vtk_to_numpy,
-        }
-
     def head_matrix(self, frame: Frame) -> np.ndarray:
         """The head pose (FAPs 48-50) as a 4x4 matrix about the pivot (identity when not turned)."""
         head = np.eye(4)
@@ -329,52 +284,112 @@ class WatersPlayer(Player):
         spin[:3, 3] = centre - r @ centre
         return spin
 
-    def parts(self, frame: Frame) -> list[Part]:
-        """The whole head's geometry for a frame, part by part, in the head's frame (apply
-        :meth:`head_matrix` for the pose): what is drawn, for meshes written out."""
+    def parts(self) -> list[Part]:
+        """The scene's meshes, neutral, in one order: the face, the mouth's inside (if any), then per eye
+        its ball and its upper and lower lids. Built once; :meth:`pose` moves them per frame. The pyvista
+        rendering here, the browser page (``players/web``, WebGL) and the meshes written out
+        (``players/export.py``) all use these."""
+        if self._parts is None:
+            m = self.mesh
+            parts = [Part("face", m.points, m.faces, m.colours, 0.0, True, True)]
+            if m.cavity is not None:
+                ip, if_, ic = m.cavity
+                parts.append(Part("inside", ip, if_, ic, 0.1, False, True))
+                self._inside_points, self._inside_weight = ip, _inside_share(ip)
+            for side, eye in m.eyes.items():
+                parts.append(
+                    Part(f"ball_{side}", eye["points"], eye["faces"], eye["colours"], 0.3, True, False)
+                )
+                for upper in (True, False):
+                    edge = eye["centre"][1] + (eye["opening"] if upper else -eye["opening"])
+                    lp, lf = lid_patch(eye["centre"], edge, upper)
+                    name = f"{'upper' if upper else 'lower'}_{side}"
+                    colours = np.tile(LID, (len(lp), 1)).astype(np.uint8)
+                    parts.append(Part(name, lp, lf, colours, 0.1, True, True))
+            self._parts = parts
+        return self._parts
+
+    def pose(self, frame: Frame) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Each part (:meth:`parts`' order) for a frame: its vertices in the model's frame and the 4 x 4
+        matrix that places it (the head pose; an eyeball's own turn about its centre too)."""
+        parts = self.parts()
         frame = shown(frame)
-        m = self.mesh
-        out = [Part("face", self.deform(frame), m.faces, m.colours)]
-        if m.cavity is not None:
-            ip, if_, ic = m.cavity
-            moved = _rotate_about(ip, JAW_JOINT, _inside_share(ip) * self.jaw_angle(frame))
-            out.append(Part("mouth", moved, if_, ic))
+        head = self.head_matrix(frame)
         lids = self.eyelids(frame)
-        for side, eye in m.eyes.items():
-            spin = self.eye_matrix(frame, side)
-            out.append(Part(f"eye_{side}", eye["points"], eye["faces"], eye["colours"], spin))
-            for key, upper in zip(LID_POINTS[side], (True, False), strict=True):
-                lp, lf = lid_patch(eye["centre"], lids[key], upper)
-                name = f"lid_{side}_{'upper' if upper else 'lower'}"
-                out.append(Part(name, lp, lf, np.tile(LID, (len(lp), 1)).astype(np.uint8)))
+        out = []
+        for part in parts:
+            side = part.name[-1]
+            if part.name == "face":
+                out.append((self.deform(frame), head))
+            elif part.name == "inside":
+                angle = self.jaw_angle(frame)
+                moved = (
+                    _rotate_about(part.points, JAW_JOINT, self._inside_weight * angle)
+                    if angle
+                    else part.points
+                )
+                out.append((moved, head))
+            elif part.name.startswith("ball_"):
+                out.append((part.points, head @ self.eye_matrix(frame, side)))  # turns about its centre
+            else:
+                key = LID_POINTS[side][0 if part.name.startswith("upper") else 1]
+                at, pts = self._lid_at.get(key, (None, None))
+                if at != lids[key]:  # made again only when the lid moves (the same array otherwise)
+                    centre = self.mesh.eyes[side]["centre"]
+                    pts = lid_patch(centre, lids[key], part.name.startswith("upper"))[0]
+                    self._lid_at[key] = (lids[key], pts)
+                out.append((pts, head))
         return out
+
+    def _build_scene(self):
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")  # no X attempt
+        # pyvista and VTK load (0.6 s) only when a Waters face is made, and a missing one is said here
+        try:
+            import pyvista as pv
+        except ImportError as err:
+            raise FapError(f"the waters player needs pyvista ({err}): pip install pyvista") from None
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
+
+        pv.global_theme.multi_samples = 0
+        pl = pv.Plotter(off_screen=True, window_size=self.size, lighting="none")
+        pl.set_background([c / 255 for c in BACKGROUND])
+        # One light, not pyvista's five-light kit: software OpenGL pays for every light at every pixel.
+        pl.add_light(pv.Light(position=LIGHT[0], focal_point=LIGHT[1], light_type="scene light"))
+        meshes = []
+        for part in self.parts():
+            faces = np.hstack([np.full((len(part.faces), 1), 3), part.faces]).ravel()
+            mesh = pv.PolyData(part.points.copy(), faces)
+            mesh.point_data["rgb"] = part.colours
+            if part.smooth:  # normals of our own, recomputed per frame: cheaper than a VTK normals filter
+                mesh.point_data["Normals"] = vertex_normals(part.points, part.faces)
+                mesh.point_data.active_normals_name = "Normals"
+            actor = pl.add_mesh(mesh, scalars="rgb", rgb=True, specular=part.specular)
+            if part.smooth:
+                actor.prop.interpolation = "gouraud"
+            meshes.append((mesh, actor, part.points))
+        cam = pl.camera
+        cam.position, cam.focal_point, cam.up = CAMERA["position"], CAMERA["focal_point"], CAMERA["up"]
+        cam.view_angle = CAMERA["view_angle"]
+        pl.render()
+        self._scene = {
+            "plotter": pl,
+            "meshes": meshes,
+            "pixels": vtkUnsignedCharArray(),
+            "to_numpy": vtk_to_numpy,
+        }
 
     def draw(self, frame: Frame) -> np.ndarray:
         if self._scene is None:
             self._build_scene()
         sc = self._scene
-        pts = self.deform(frame)
-        _update(sc["face"], pts, vertex_normals(pts, self.mesh.faces))
-        angle = self.jaw_angle(frame)
-        if sc["inside"] is not None and (angle or self._inside_moved):
-            _update(sc["inside"], _rotate_about(self._inside_points, JAW_JOINT, self._inside_weight * angle))
-            self._inside_moved = bool(angle)
-        head = self.head_matrix(frame)
-        lids = self.eyelids(frame)
-        for side, (ball, (upper, lower), lid_faces) in sc["eyes"].items():
-            eye = self.mesh.eyes[side]
-            spin = self.eye_matrix(frame, side)
-            ball.user_matrix = head @ spin  # an eyeball turns about its centre
-            top, bottom = LID_POINTS[side]
-            for lid, key, is_upper in ((upper, top, True), (lower, bottom, False)):
-                if self._lid_at.get(key) != lids[key]:  # rebuilt only when the lid moves
-                    self._lid_at[key] = lids[key]
-                    lp = lid_patch(eye["centre"], lids[key], is_upper)[0]
-                    _update(lid, lp, vertex_normals(lp, lid_faces))
-        balls = {id(b) for b, _, _ in sc["eyes"].values()}
-        for actor in sc["actors"]:
-            if id(actor) not in balls:
-                actor.user_matrix = head
+        for k, (part, (pts, matrix)) in enumerate(zip(self.parts(), self.pose(frame), strict=True)):
+            mesh, actor, before = sc["meshes"][k]
+            if part.moves and (pts is not before) and not np.array_equal(pts, before):
+                # only what moved is written into VTK's arrays (a still lid, a closed mouth: nothing)
+                _update(mesh, pts, vertex_normals(pts, part.faces) if part.smooth else None)
+                sc["meshes"][k] = (mesh, actor, pts)
+            actor.user_matrix = matrix
         pl = sc["plotter"]
         pl.ren_win.Render()
         w, h = self.size

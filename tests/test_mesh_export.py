@@ -73,7 +73,7 @@ def test_the_gltf_file_loads_with_trimesh_and_passes_khronos_validator(tmp_path)
     )
     scene = trimesh.load(tmp_path / "a.glb")
     names = set(scene.geometry)
-    assert {"face", "mouth", "eye_l", "eye_r", "lid_l_upper", "lid_r_lower"} <= names
+    assert {"face", "inside", "ball_l", "ball_r", "upper_l", "lower_r"} <= names
     assert len(scene.geometry["face"].vertices) == len(WatersPlayer().mesh.points)
     validator = Path(os.environ.get("FAP_NODE_MODULES", ROOT / ".venv" / "node" / "node_modules"))
     if shutil.which("node") is None or not (validator / "gltf-validator").is_dir():
@@ -120,9 +120,8 @@ def test_one_mesh_per_frame_in_obj_and_ply(tmp_path):
 
 def test_the_neutral_frame_is_the_neutral_head_exactly():
     player = WatersPlayer()
-    parts = {p.name: p for p in player.parts(Frame())}
-    assert np.array_equal(parts["face"].points, player.mesh.points)
-    assert all(np.array_equal(p.matrix, np.eye(4)) for p in parts.values())
+    for part, (points, matrix) in zip(player.parts(), player.pose(Frame()), strict=True):
+        assert np.array_equal(points, part.points) and np.array_equal(matrix, np.eye(4)), part.name
 
 
 def user_head(tmp_path: Path) -> tuple[Path, Path, np.ndarray]:
@@ -174,7 +173,7 @@ def test_mesh_options_fail_with_one_line(tmp_path):
     cases = [
         (["-o", tmp_path / "a.glb"], b"from the Waters face: add --model waters"),
         (["--model", "waters", "-o", tmp_path / "a.obj"], b"give a pattern such as"),
-        (["--model", "waters", "--mesh-points", points, "-o", tmp_path / "a.glb"], b"give --mesh too"),
+        (["--model", "waters", "--mesh-points", points, "-o", tmp_path / "a.glb"], b"give --mesh HEAD too"),
         (
             ["--model", "waters", "--mesh", tmp_path / "none.obj", "-o", tmp_path / "a.glb"],
             b"no such mesh file",
