@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -95,8 +96,18 @@ def main(argv: list[str]) -> int:
         help="what --to sends: the FBA bitstream (default), VREng's datagrams as its vaps server sends"
         " them (version 2.1, or 2.0 with values x 20), or an Xface UPLOAD_FAP task",
     )
+    p.add_argument(
+        "--transcript",
+        metavar="TEXT",
+        help="SOURCE is speech (a sound file, or a video's sound): the face says it, visemes from the words"
+        " aligned to the voice (English, pocketsphinx); without a transcript a sound file moves the jaw"
+        " with the voice's loudness",
+    )
+    p.add_argument("--transcript-file", metavar="FILE", help="the transcript read from a text file")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
     args = p.parse_args(argv)
+    if args.transcript is not None and args.transcript_file is not None:
+        p.error("give --transcript or --transcript-file, not both")
 
     fmt = args.format or ("fba" if args.output is None else _format_for(args.output))
     endpoints = [parse_url(u) for u in args.to or []]
@@ -109,6 +120,13 @@ def main(argv: list[str]) -> int:
     check_output(args.debug_video, "debug video")
     if args.debug_video and Path(args.debug_video).suffix.lower() not in (".mkv", ".mp4", ".avi"):
         raise FapError(f"{args.debug_video}: the debug video is a .mkv, .mp4 or .avi file")
+    if args.transcript is not None or args.transcript_file is not None or is_sound_file(args.source):
+        if endpoints or args.realtime or args.debug_video:
+            p.error(
+                "speech (a sound file or --transcript) is encoded to a file or stdout:"
+                " no --to, --realtime or --debug-video"
+            )
+        return _encode_speech(args, fmt, to_stdout)
     source = open_source(args.source, fps=args.fps)
     if args.realtime and not source.live:
         source = Paced(source)
@@ -185,25 +203,28 @@ def main(argv: list[str]) -> int:
 
 
 def _keep_sound(args, source, frames: list, sink) -> tuple[Path, Sound] | None:
-    """The input's sound beside the stream (``NAME.wav``), when the input is a file with an audio track:
-    from frame number 0's instant (the stream keeps the source's frame numbers, so the initialisation's
-    seconds stay in the sound and frame n sounds at n / fps) to the last frame's end."""
+    """The input's sound beside the stream (``NAME.wav``), when the input is a file with an audio track
+    or a source with a voice of its own (the actor's): from frame number 0's instant (the stream keeps
+    the source's frame numbers, so the initialisation's seconds stay in the sound and frame n sounds at
+    n / fps) to the last frame's end."""
     path = Path(source.name)
-    if not path.is_file():  # a camera, the actor, an image folder: no sound (--realtime files have it)
-        return None
-    import av  # PyAV loads FFmpeg (0.3 s): only a take read from a file needs it
+    sound = source.sound
+    if sound is None:
+        if not path.is_file():  # a camera, an image folder: no sound (--realtime files have it)
+            return None
+        import av  # PyAV loads FFmpeg (0.3 s): only a take read from a file needs it
 
-    try:
-        with av.open(str(path)) as container:
-            if not container.streams.audio:
-                return None  # a silent take: the stream is written as it always was
-    except (av.FFmpegError, OSError):
-        return None  # OpenCV read it; FFmpeg's demuxer does not know it: no sound to keep
-    try:
-        sound = read_audio(path)
-    except FapError as err:  # the stream is written and good: the take's sound alone is lost
-        warnings.warn(FapWarning(f"the sound is not kept: {err}"), stacklevel=1)
-        return None
+        try:
+            with av.open(str(path)) as container:
+                if not container.streams.audio:
+                    return None  # a silent take: the stream is written as it always was
+        except (av.FFmpegError, OSError):
+            return None  # OpenCV read it; FFmpeg's demuxer does not know it: no sound to keep
+        try:
+            sound = read_audio(path)
+        except FapError as err:  # the stream is written and good: the take's sound alone is lost
+            warnings.warn(FapWarning(f"the sound is not kept: {err}"), stacklevel=1)
+            return None
     last = sink.last_index if sink is not None else max(f.index for f in frames)
     end = round((last + 1) / source.fps * sound.rate)
     sound = Sound(sound.segment(0, end), sound.rate)
@@ -219,7 +240,7 @@ def _keep_sound(args, source, frames: list, sink) -> tuple[Path, Sound] | None:
             sound = sound.shifted(shift)
     kept = None
     beside = sidecar_audio(args.output)
-    if sink is not None:
+    if sink is not None and source.sound is None:
         # The bitstream keeps the frame numbers: a track that starts with the video can be copied as
         # it is (AAC -> .m4a, Opus/Vorbis -> .ogg), unless a sound already beside the name (a .wav
         # from before) would be found first; then, and otherwise, WAV.
@@ -230,6 +251,59 @@ def _keep_sound(args, source, frames: list, sink) -> tuple[Path, Sound] | None:
         kept = audio_sidecar_path(args.output)
         write_wav(kept, sound)
     return kept, sound
+
+
+#: Inputs that are speech without a face: fap-encode makes the face from the voice.
+SOUND_SUFFIXES = {".wav", ".mp3", ".m4a", ".ogg", ".opus", ".flac", ".aac"}
+#: Frame rate of a face made from speech when --fps does not say.
+SPEECH_FPS = 30.0
+
+
+def is_sound_file(spec: str) -> bool:
+    return Path(spec).suffix.lower() in SOUND_SUFFIXES
+
+
+def _encode_speech(args, fmt: str, to_stdout: bool) -> int:
+    """A face from a voice: FAP 1 and the jaw and lips from the aligned transcript, else the jaw from
+    the voice's loudness; the voice kept beside the stream (frame 0 at its first sample)."""
+    from types import SimpleNamespace
+
+    from fap.speech import speech_frames
+
+    path = Path(args.source)
+    if not path.is_file():
+        raise FapError(f"{args.source}: no such file (speech is a sound file, or a video with sound)")
+    transcript = args.transcript
+    if args.transcript_file is not None:
+        try:
+            transcript = Path(args.transcript_file).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise FapError(f"{args.transcript_file}: cannot read the transcript ({err})") from None
+    sound = read_audio(path)
+    fps = args.fps or SPEECH_FPS
+    started = time.perf_counter()
+    frames, phones = speech_frames(sound, fps, transcript, where=str(path))
+    took = time.perf_counter() - started
+    seq = FapSequence(frames, fps=fps, name=path.stem)
+    write(seq, args.output or "-", format=fmt, sidecar=False)
+    kept = None
+    if not to_stdout and not is_special(Path(args.output)):
+        source = SimpleNamespace(name=str(path), fps=fps, sound=sound)
+        kept = _keep_sound(args, source, frames, None)
+    if not args.quiet:
+        how = (
+            f"visemes from {count(len(phones), 'aligned phone')}"
+            if phones
+            else "the jaw from the voice's loudness"
+        )
+        line = (
+            f"fap-encode: {count(len(frames), 'FAP frame')} ({how}) from {sound.seconds:.2f} s of {path}"
+            f" in {took:.2f} s -> {args.output or 'standard output'}"
+        )
+        if kept is not None:
+            line += f", the sound in {kept[0]}"
+        print(line, file=sys.stderr)
+    return EXIT_OK
 
 
 def _copied_suffix(path: Path) -> str | None:

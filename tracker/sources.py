@@ -27,6 +27,8 @@ class Source:
     name: str = ""
     live: bool = False
     count: int | None = None
+    #: Sound of its own on the frames' clock (the actor's voice), or None (a file's is read from the file).
+    sound = None
 
     def __iter__(self) -> Iterator[tuple[int, np.ndarray]]:
         raise NotImplementedError
@@ -41,6 +43,8 @@ class SyntheticSource(Source):
         self.fps = self.actor.fps
         self.name = f"synthetic:{self.actor.performance.name}"
         self.count = self.actor.frames
+        #: The performance's voice on the frames' clock (None: silent), kept beside the stream.
+        self.sound = self.actor.sound()
 
     def __iter__(self):
         for i in range(self.actor.frames):
@@ -128,6 +132,7 @@ class Paced(Source):
     def __init__(self, inner: Source) -> None:
         self.inner = inner
         self.fps, self.name, self.count, self.live = inner.fps, inner.name, inner.count, True
+        self.sound = inner.sound
 
     def __iter__(self):
         start = time.monotonic()

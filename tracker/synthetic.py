@@ -14,17 +14,24 @@ import math
 import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import cv2
 import numpy as np
 
 from fap import AU, FapSequence, Frame
+from fap.audio import Sound
 from fap.conformation import Conformation
 from fap.errors import FapError
 from fap.expressions import EXPRESSIONS
 from fap.generic_head import feature_points
+from fap.high_level import VISEME_TARGETS
 from fap.io import write as write_faps
+from fap.speech import espeak
+from fap.speech.coarticulation import SPEECH_FAPS, viseme_weights
+from fap.speech.phones import Phone, viseme_segments
+from fap.speech.voice import generated_voice
 
 from .geometry import HEAD_TO_CAMERA, camera_matrix, project, rotation
 from .head import PIVOT, POSE_FAPS, TEMPLATE_POINTS, TRACKED_FAPS, displacements_from_faps, fapu_from_markers
@@ -75,6 +82,8 @@ class Performance:
     blur: float = 0.0  # sigma of a Gaussian blur, pixels
     lighting: Callable[[float], float] = lambda t: 1.0
     occlusions: tuple[Occlusion, ...] = ()
+    #: The performance's voice, if it has one: the sound of its own part (sample 0 at its start).
+    voice: Callable[[], Sound] | None = None
 
     @property
     def total(self) -> float:
@@ -107,6 +116,47 @@ def _speech(t: float) -> dict[int, float]:
         59: 40 * math.sin(2 * math.pi * 0.9 * t),
         60: 40 * math.sin(2 * math.pi * 0.9 * t + 0.2),
     }
+
+
+#: What ``synthetic:speech`` says, from ``SPEAK_AT`` seconds into its own part (after the fade-in).
+SENTENCE = "Hello, this is the synthetic actor speaking to you."
+SPEAK_AT = 0.6
+#: The sentence's phones (ARPAbet, milliseconds) where espeak-ng is not installed: the timings espeak-ng
+#: 1.51 (en-us, 160 words a minute) reported for it, rounded, so both machines see nearly the same face.
+SCRIPT_MS = (
+    ("HH", 55), ("AH", 55), ("L", 116), ("OW", 248), ("SIL", 188), ("DH", 47), ("IH", 61), ("S", 78),
+    ("IH", 70), ("Z", 90), ("DH", 46), ("AH", 60), ("S", 78), ("IH", 61), ("N", 61), ("TH", 89),
+    ("EH", 127), ("T", 44), ("IH", 121), ("K", 49), ("AE", 143), ("K", 101), ("T", 43), ("ER", 98),
+    ("S", 91), ("P", 35), ("IY", 193), ("K", 59), ("IH", 73), ("NG", 114), ("T", 43), ("AH", 60),
+    ("Y", 64), ("UW", 76),
+)  # fmt: skip
+
+
+@lru_cache(maxsize=1)
+def spoken_sentence() -> tuple[Sound, tuple[Phone, ...], str]:
+    """The actor's sentence: espeak-ng's voice and the phones it reports where espeak-ng is installed,
+    else the built-in phones (:data:`SCRIPT_MS`) and a generated voice-like signal for them; and which."""
+    if espeak.available():
+        sound, phones = espeak.synthesize(SENTENCE, words_per_minute=160)
+        return sound, tuple(phones), "espeak-ng"
+    t, phones = 0.0, []
+    for name, ms in SCRIPT_MS:
+        phones.append(Phone(name, t, t + ms / 1000))
+        t += ms / 1000
+    return generated_voice(phones, t + 0.05), tuple(phones), "generated"
+
+
+def _spoken_voice() -> Sound:
+    sound, _, _ = spoken_sentence()
+    return sound.shifted(SPEAK_AT)
+
+
+def _spoken(t: float) -> dict[int, float]:
+    """The jaw and lips of the sentence's visemes, coarticulated, ``t`` seconds into the performance."""
+    _, phones, _ = spoken_sentence()
+    segments = viseme_segments([Phone(p.name, p.start + SPEAK_AT, p.end + SPEAK_AT) for p in phones])
+    shape = viseme_weights(segments, np.array([t]))[0] @ VISEME_TARGETS
+    return {f: float(shape[f - 1]) for f in SPEECH_FAPS}
 
 
 def _expressive(t: float) -> dict[int, float]:
@@ -179,7 +229,16 @@ def _add(p: Performance) -> None:
 _add(Performance("neutral", "a neutral face holding still", 3.0, lambda t: {}, _sway))
 for _kind in EXPRESSIONS:
     _add(Performance(_kind, f"{_kind}, held for 2 s", 3.0, _expression(_kind, 3.0), _sway))
-_add(Performance("speech", "speech-like mouth motion", 5.0, _speech, _sway))
+_add(
+    Performance(
+        "speech",
+        f"saying {SENTENCE!r} (its voice: espeak-ng's, or a generated one without it)",
+        5.0,
+        _spoken,
+        _sway,
+        voice=_spoken_voice,
+    )
+)
 _add(
     Performance(
         "nod",
@@ -287,6 +346,14 @@ class SyntheticActor:
     @property
     def frames(self) -> int:
         return int(round(self.performance.total * self.fps))
+
+    def sound(self) -> Sound | None:
+        """The performance's voice on the frames' clock (sample 0 is frame 0's instant: the protocol's
+        seconds are silent), as long as the performance; None for a silent one."""
+        if self.performance.voice is None:
+            return None
+        voice = self.performance.voice().shifted(PROTOCOL_S)
+        return Sound(voice.segment(0, round(self.performance.total * voice.rate)), voice.rate)
 
     def _make_background(self) -> np.ndarray:
         y = np.linspace(0, 1, self.height)[:, None]

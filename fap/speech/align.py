@@ -1,0 +1,128 @@
+"""Forced alignment of a transcript to speech, offline, by pocketsphinx (the ``speech`` extra).
+
+pocketsphinx's PyPI wheel ships an English acoustic model and the CMU dictionary. Two passes, as its
+API asks: ``set_align_text`` (word alignment), then ``set_alignment`` and a second decode for the phones
+(``get_alignment().phones()``: ARPAbet names, start and duration in 10 ms frames). Loading the whole
+dictionary takes most of a second; only the transcript's own words are given to the decoder (a small
+dictionary file written for the run), which makes the start about ten times faster.
+
+A word the dictionary lacks is one clear line naming every such word, never a crash; so is a transcript
+that cannot be aligned to the sound (pocketsphinx finds no path).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from ..audio import Sound
+from ..errors import FapError
+from .phones import Phone
+
+#: The acoustic model's rate.
+RATE = 16000
+FRAME_S = 0.01
+#: Decoder settings. With pocketsphinx's defaults the first pass failed ("final result does not match
+#: the grammar") on 12 of 16 espeak-ng sentences (4 sentences x 4 speaking rates); its noise removal off
+#: and wider beams aligned all 16, measured with pocketsphinx 5.1.1.
+SETTINGS = {"bestpath": False, "remove_noise": False, "beam": 1e-80, "wbeam": 1e-60, "pbeam": 1e-80}
+
+
+def _model() -> tuple[Path, Path]:
+    try:
+        import pocketsphinx
+    except ImportError:
+        raise FapError(
+            "aligning a transcript needs pocketsphinx: pip install 'mpeg4-fap[speech]'"
+            " (or leave --transcript out: the jaw then follows the voice)"
+        ) from None
+    root = Path(pocketsphinx.get_model_path())
+    return root / "en-us" / "en-us", root / "en-us" / "cmudict-en-us.dict"
+
+
+def words_of(transcript: str) -> list[str]:
+    """The transcript as dictionary words: lower case, punctuation dropped (apostrophes kept inside
+    words: don't, o'clock), hyphens and dashes split words."""
+    text = transcript.lower().replace("\u2019", "'")
+    return [w.strip("'") for w in re.split(r"[^a-z0-9']+", text) if w.strip("'")]
+
+
+@lru_cache(maxsize=1)
+def _dictionary_text(path: Path) -> str:
+    return path.read_text(encoding="utf-8", errors="replace")
+
+
+def _entries(path: Path, words: set[str]) -> dict[str, list[str]]:
+    """The dictionary's lines for ``words`` (a word with variants has several: ``to``, ``to(2)``): one
+    regular-expression scan of the file's text, five times faster than reading all 135,000 entries."""
+    pattern = "|".join(re.escape(w) for w in sorted(words, key=len, reverse=True))
+    found: dict[str, list[str]] = {}
+    for m in re.finditer(rf"^({pattern})(?:\(\d+\))? .*$", _dictionary_text(path), re.MULTILINE):
+        found.setdefault(m.group(1), []).append(m.group(0))
+    return found
+
+
+def align(sound: Sound, transcript: str, where: str = "the speech") -> list[Phone]:
+    """The phones of ``transcript`` spoken in ``sound`` (seconds on the sound's clock)."""
+    words = words_of(transcript)
+    if not words:
+        raise FapError(f"{where}: the transcript has no words to align")
+    model, dict_path = _model()
+    entries = _entries(dict_path, set(words))
+    missing = sorted({w for w in words if w not in entries})
+    if missing:
+        listed = ", ".join(repr(w) for w in missing)
+        raise FapError(
+            f"{where}: not in the English dictionary: {listed} (spell "
+            + ("it as it sounds" if len(missing) == 1 else "them as they sound")
+            + " in common words, or leave --transcript out: the jaw then follows the voice)"
+        )
+    from pocketsphinx import Decoder
+
+    mono = sound.samples.mean(axis=1) if sound.samples.shape[1] > 1 else sound.samples[:, 0]
+    if sound.rate != RATE:
+        mono = _resample(mono, sound.rate, RATE)
+    pcm = (np.clip(mono, -1.0, 1.0) * 32767).astype("<i2").tobytes()
+    fd, small = tempfile.mkstemp(suffix=".dict", prefix="fap-align-")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write("\n".join(line for w in sorted(set(words)) for line in entries[w]) + "\n")
+        decoder = Decoder(hmm=str(model), dict=small, lm=None, samprate=RATE, loglevel="FATAL", **SETTINGS)
+        try:
+            decoder.set_align_text(" ".join(words))
+            for second_pass in (False, True):
+                if second_pass:
+                    decoder.set_alignment()
+                decoder.start_utt()
+                decoder.process_raw(pcm, full_utt=True)
+                decoder.end_utt()
+            alignment = decoder.get_alignment()
+        except RuntimeError as err:
+            raise FapError(f"{where}: pocketsphinx cannot align the transcript ({err})") from None
+    finally:
+        os.unlink(small)
+    phones = [] if alignment is None else list(alignment.phones())
+    if not phones:
+        raise FapError(f"{where}: the transcript could not be aligned to the sound (is it this recording's?)")
+    return [Phone(p.name, p.start * FRAME_S, (p.start + p.duration) * FRAME_S) for p in phones]
+
+
+def _resample(x: np.ndarray, rate: int, to: int) -> np.ndarray:
+    """FFmpeg's resampler (through PyAV), mono float32."""
+    import av
+
+    resampler = av.AudioResampler(format="flt", layout="mono", rate=to)
+    frame = av.AudioFrame.from_ndarray(
+        np.ascontiguousarray(x, np.float32)[None, :], format="flt", layout="mono"
+    )
+    frame.sample_rate = rate
+    out = [f.to_ndarray().reshape(-1) for f in [*resampler.resample(frame), *resampler.resample(None)]]
+    return np.concatenate(out) if out else np.zeros(0, np.float32)
+
+
+__all__ = ["RATE", "align", "words_of"]
