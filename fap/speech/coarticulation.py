@@ -28,7 +28,7 @@ from .phones import Segment
 ANTICIPATION_S = 0.045
 CARRYOVER_S = 0.030
 #: How strongly each viseme holds its shape against its neighbours (1 for the rest).
-ALPHA: dict[int, float] = {0: 1.0, 1: 4.0, 2: 3.0, 3: 0.6, 4: 0.5, 5: 0.5, 8: 0.5}
+ALPHA: dict[int, float] = {0: 1.0, 1: 2.5, 2: 2.0, 3: 0.6, 4: 0.5, 5: 0.5, 8: 0.5}
 #: The low-level FAPs speech sends: the jaw and the lips (the visemes' targets less the tongue, which FAP
 #: 1 leaves to the face model).
 SPEECH_FAPS: tuple[int, ...] = (3, 16, 17, 18, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60)

@@ -2,9 +2,9 @@
 
 The level is measured in windows of one frame centred on each frame's instant (RMS, in dB), smoothed
 (attack and release of about 30 ms, run forwards and backwards so that the jaw is not late), and mapped
-between the take's own noise floor and its loud speech: quiet passages close the mouth whatever the
-recording level, and a voice at its loudest opens it to ``JAW_OPEN`` (a little less than the open
-vowel A:'s 300). Below ``SILENCE_DB`` (dBFS) nothing counts as speech.
+over the ``RANGE_DB`` below the take's loud speech (and above its noise floor): quiet passages close
+the mouth whatever the recording level, and a voice at its loudest opens it to ``JAW_OPEN`` (a little
+less than the open vowel A:'s 300). Below ``SILENCE_DB`` (dBFS) nothing counts as speech.
 """
 
 from __future__ import annotations
@@ -19,8 +19,10 @@ from ..table import NUM_FAPS
 JAW_OPEN = 260.0
 #: dBFS below which a window is silence, whatever the take's floor.
 SILENCE_DB = -50.0
-#: dB above the take's floor where the jaw starts to open (breath and room noise stay closed).
-OPEN_ABOVE_FLOOR_DB = 10.0
+#: dB above the take's floor where the jaw starts to open at the latest (breath and room noise stay
+#: closed), and the range below the loud speech over which it opens (quiet consonants nearly closed).
+OPEN_ABOVE_FLOOR_DB = 6.0
+RANGE_DB = 24.0
 SMOOTH_S = 0.03
 
 
@@ -58,7 +60,7 @@ def envelope_jaw(sound: Sound, n_frames: int, fps: float) -> np.ndarray:
         return np.zeros(n_frames)
     floor = max(float(np.percentile(db, 10)), SILENCE_DB)
     loud = float(np.percentile(db[voiced], 95))
-    start = floor + OPEN_ABOVE_FLOOR_DB
+    start = max(floor + OPEN_ABOVE_FLOOR_DB, loud - RANGE_DB)
     span = max(loud - start, 6.0)
     opening = np.clip((db - start) / span, 0.0, 1.0)
     return np.clip(_smooth(opening, fps), 0.0, 1.0) * JAW_OPEN

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..audio import Sound
-from .phones import Phone
+from ..visemes import VISEMES
+from .phones import Phone, viseme_of
 
 RATE = 22050
 #: ARPAbet -> (F1, F2 in Hz, voiced amplitude, noise amplitude). Unlisted: silence.
@@ -48,6 +49,8 @@ def generated_voice(phones: list[Phone], duration: float, seed: int = 0) -> Soun
         if hi <= lo:
             continue
         a, b, v, s = SOUNDS.get(p.name.rstrip("012"), (0, 0, 0, 0))
+        if v >= 0.8:  # a vowel: louder the more open the mouth (A: loudest, I and U quieter), as in speech
+            v *= 0.4 + 0.6 * VISEMES[viseme_of(p.name)].get(3, 0) / 300
         if v:
             f1[lo:hi], f2[lo:hi] = a, b
         voiced[lo:hi], noisy[lo:hi] = v, s
@@ -65,7 +68,7 @@ def generated_voice(phones: list[Phone], duration: float, seed: int = 0) -> Soun
     out *= voiced / 2.5
     rng = np.random.default_rng(seed)
     hiss = np.diff(rng.standard_normal(n + 1))  # white noise tilted up: a fricative's hiss
-    out += hiss * (noisy + burst) * 0.5
+    out += hiss * (noisy + burst) * 0.12  # consonants 10-20 dB under the vowels, as in speech
     peak = float(np.abs(out).max()) if n else 0.0
     if peak > 0:
         out *= 0.7 / peak
