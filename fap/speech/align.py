@@ -28,9 +28,17 @@ from .phones import Phone
 RATE = 16000
 FRAME_S = 0.01
 #: Decoder settings. With pocketsphinx's defaults the first pass failed ("final result does not match
-#: the grammar") on 12 of 16 espeak-ng sentences (4 sentences x 4 speaking rates); its noise removal off
-#: and wider beams aligned all 16, measured with pocketsphinx 5.1.1.
-SETTINGS = {"bestpath": False, "remove_noise": False, "beam": 1e-80, "wbeam": 1e-60, "pbeam": 1e-80}
+#: the grammar") on 12 of 16 espeak-ng sentences (4 sentences x 4 speaking rates); with its noise
+#: removal off and beams of 1e-80 one passage of 27 s still failed; with these every sentence tried and
+#: that passage aligned, at the same speed (pocketsphinx 5.1.1; tools/bench_speech.py).
+SETTINGS = {"bestpath": False, "remove_noise": False, "beam": 1e-120, "wbeam": 1e-100, "pbeam": 1e-120}
+#: What is tried, in order, when a pass fails: one espeak-ng passage of 28 s (its sound varies a little
+#: with what the library spoke before) failed with SETTINGS and aligned with each of the others.
+ATTEMPTS = (
+    SETTINGS,
+    {**SETTINGS, "beam": 1e-200, "wbeam": 1e-150, "pbeam": 1e-200},
+    {**SETTINGS, "fsgusefiller": False},  # no optional pauses between the words
+)
 
 
 def _model() -> tuple[Path, Path]:
@@ -92,18 +100,30 @@ def align(sound: Sound, transcript: str, where: str = "the speech") -> list[Phon
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write("\n".join(line for w in sorted(set(words)) for line in entries[w]) + "\n")
-        decoder = Decoder(hmm=str(model), dict=small, lm=None, samprate=RATE, loglevel="FATAL", **SETTINGS)
-        try:
-            decoder.set_align_text(" ".join(words))
-            for second_pass in (False, True):
-                if second_pass:
-                    decoder.set_alignment()
-                decoder.start_utt()
-                decoder.process_raw(pcm, full_utt=True)
-                decoder.end_utt()
-            alignment = decoder.get_alignment()
-        except RuntimeError as err:
-            raise FapError(f"{where}: pocketsphinx cannot align the transcript ({err})") from None
+        alignment, failure = None, ""
+        for settings in ATTEMPTS:  # a failed pass is tried again with a wider search
+            decoder = Decoder(
+                hmm=str(model), dict=small, lm=None, samprate=RATE, loglevel="FATAL", **settings
+            )
+            try:
+                decoder.set_align_text(" ".join(words))
+                for second_pass in (False, True):
+                    if second_pass:
+                        decoder.set_alignment()
+                    decoder.start_utt()
+                    decoder.process_raw(pcm, full_utt=True)
+                    decoder.end_utt()
+                alignment = decoder.get_alignment()
+            except RuntimeError as err:
+                failure = str(err)
+                continue
+            if alignment is not None and list(alignment.phones()):
+                break
+        if alignment is None and failure:
+            raise FapError(
+                f"{where}: pocketsphinx cannot align the transcript to the sound ({failure}:"
+                " is it this recording's?)"
+            )
     finally:
         os.unlink(small)
     phones = [] if alignment is None else list(alignment.phones())
