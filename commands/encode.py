@@ -208,7 +208,7 @@ def _keep_sound(args, source, frames: list, sink) -> tuple[Path, Sound] | None:
     the source's frame numbers, so the initialisation's seconds stay in the sound and frame n sounds at
     n / fps) to the last frame's end."""
     path = Path(source.name)
-    sound = source.sound
+    sound = own = source.sound  # the actor's voice, made once
     if sound is None:
         if not path.is_file():  # a camera, an image folder: no sound (--realtime files have it)
             return None
@@ -240,7 +240,7 @@ def _keep_sound(args, source, frames: list, sink) -> tuple[Path, Sound] | None:
             sound = sound.shifted(shift)
     kept = None
     beside = sidecar_audio(args.output)
-    if sink is not None and source.sound is None:
+    if sink is not None and own is None:
         # The bitstream keeps the frame numbers: a track that starts with the video can be copied as
         # it is (AAC -> .m4a, Opus/Vorbis -> .ogg), unless a sound already beside the name (a .wav
         # from before) would be found first; then, and otherwise, WAV.

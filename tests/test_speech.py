@@ -1,8 +1,6 @@
 """Speech to faces (issue 12, part 3): visemes from a transcript aligned to a voice, checked against the
 phones a synthesiser reports for the sentence it spoke; the envelope jaw; coarticulation; bad words."""
 
-import shutil
-
 import av
 import numpy as np
 import pytest
@@ -103,11 +101,12 @@ def test_coarticulation_bounds_every_step(phone_s):
 
 
 def test_the_lips_close_for_p_b_m_and_open_for_a():
-    phones = [Phone("AA", 0.0, 0.2), Phone("M", 0.2, 0.3), Phone("AA", 0.3, 0.5)]
-    frames = phones_to_frames(phones, 15, FPS)
+    phones = [Phone("AA", 0.1, 0.3), Phone("M", 0.3, 0.4), Phone("AA", 0.4, 0.6)]
+    frames = phones_to_frames(phones, 24, FPS)
     jaw = np.array([f.values[2] for f in frames])
-    assert jaw[:3].min() > 0.8 * VISEMES[10][3]  # A: held: nearly its full opening
-    assert jaw[7] < 0.3 * VISEMES[10][3] and frames[7].viseme.select1 == 1  # the m: nearly closed
+    assert jaw[3:9].max() > 0.8 * VISEMES[10][3]  # A: for 200 ms: it reaches nearly its full opening
+    assert jaw[10] < 0.3 * VISEMES[10][3] and frames[10].viseme.select1 == 1  # the m: nearly closed
+    assert jaw[0] < jaw[2] < jaw[6] and jaw[-1] < 0.1 * VISEMES[10][3]  # opening from rest, back to it
 
 
 def _sentence_with_pauses(voice: Sound) -> tuple[Sound, float, float]:
@@ -227,10 +226,8 @@ def test_the_speaking_actor_has_a_voice_in_sync_with_its_jaw():
     assert sound is not None and abs(sound.seconds - a.frames / a.fps) < 1e-3
     truth = np.array([a.truth(i).faps[3] for i in range(a.frames)])
     heard = envelope_jaw(sound, a.frames, a.fps)  # the voice's loudness as a jaw
-    lags = range(-6, 7)
-    corr = [np.corrcoef(np.roll(heard, lag), truth)[0, 1] for lag in lags]
-    best = lags[int(np.argmax(corr))]
-    assert abs(best) <= 1 and max(corr) > 0.6, (best, max(corr), spoken_sentence()[2])
+    lag, corr = _peak_lag(heard, truth)
+    assert abs(lag) <= 1 and corr > 0.6, (lag, corr, spoken_sentence()[2])
     assert heard[: int(3.0 * a.fps)].max() < 1  # the protocol's seconds are silent
 
 
@@ -248,12 +245,26 @@ def test_the_generated_voice_follows_its_phones():
     assert np.corrcoef(envelope_jaw(voice, n, FPS), jaw)[0, 1] > 0.5
 
 
-@pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="espeak-ng is not installed")
-def test_the_speaking_actor_encodes_with_its_voice_beside(tmp_path):
+def _peak_lag(heard: np.ndarray, jaw: np.ndarray, reach: int = 6) -> tuple[int, float]:
+    """The shift (frames) of the voice's loudness that best matches the jaw, and that correlation."""
+    lags = range(-reach, reach + 1)
+    corr = [np.corrcoef(np.roll(heard, lag), jaw)[0, 1] for lag in lags]
+    return lags[int(np.argmax(corr))], max(corr)
+
+
+def test_the_readme_demo_has_the_voice_in_sync(tmp_path):
+    # fap-encode synthetic:speech -o talk.fap; fap-play talk.fap -o talk.mp4: the voice beside the
+    # stream, then muxed; decoded again, its loudness peaks with the tracked jaw (no lag)
     out = tmp_path / "talk.fap"
     r = run("fap-encode", "synthetic:speech", "-o", out, "-q")
     assert r.returncode == 0, r.stderr
     kept = read_audio(tmp_path / "talk.wav")
     seq = fap.read(out)
     assert abs(kept.seconds - (seq.frames[-1].index + 1) / seq.fps) < 0.01
-    assert np.abs(kept.samples).max() > 0.1
+    video = tmp_path / "talk.mp4"
+    r = run("fap-play", out, "--model", "cartoon", "-o", video)
+    assert r.returncode == 0, r.stderr
+    heard = read_audio(video)  # sample 0 is the video's first frame: the stream's first frame, 90
+    jaw = np.array([f.get("open_jaw") for f in seq.frames])
+    lag, corr = _peak_lag(envelope_jaw(heard, len(jaw), seq.fps), jaw)
+    assert abs(lag) <= 1 and corr > 0.5, (lag, corr)

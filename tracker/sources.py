@@ -43,8 +43,12 @@ class SyntheticSource(Source):
         self.fps = self.actor.fps
         self.name = f"synthetic:{self.actor.performance.name}"
         self.count = self.actor.frames
-        #: The performance's voice on the frames' clock (None: silent), kept beside the stream.
-        self.sound = self.actor.sound()
+
+    @property
+    def sound(self):
+        """The performance's voice on the frames' clock (None: silent), kept beside the stream: made when
+        asked for (espeak-ng takes a moment), after the frames."""
+        return self.actor.sound()
 
     def __iter__(self):
         for i in range(self.actor.frames):
@@ -132,7 +136,10 @@ class Paced(Source):
     def __init__(self, inner: Source) -> None:
         self.inner = inner
         self.fps, self.name, self.count, self.live = inner.fps, inner.name, inner.count, True
-        self.sound = inner.sound
+
+    @property
+    def sound(self):
+        return self.inner.sound
 
     def __iter__(self):
         start = time.monotonic()

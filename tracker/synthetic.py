@@ -30,7 +30,7 @@ from fap.high_level import VISEME_TARGETS
 from fap.io import write as write_faps
 from fap.speech import espeak
 from fap.speech.coarticulation import SPEECH_FAPS, viseme_weights
-from fap.speech.phones import Phone, viseme_segments
+from fap.speech.phones import Phone, Segment, viseme_segments
 from fap.speech.voice import generated_voice
 
 from .geometry import HEAD_TO_CAMERA, camera_matrix, project, rotation
@@ -151,11 +151,15 @@ def _spoken_voice() -> Sound:
     return sound.shifted(SPEAK_AT)
 
 
+@lru_cache(maxsize=1)
+def _spoken_segments() -> list[Segment]:
+    _, phones, _ = spoken_sentence()
+    return viseme_segments([Phone(p.name, p.start + SPEAK_AT, p.end + SPEAK_AT) for p in phones])
+
+
 def _spoken(t: float) -> dict[int, float]:
     """The jaw and lips of the sentence's visemes, coarticulated, ``t`` seconds into the performance."""
-    _, phones, _ = spoken_sentence()
-    segments = viseme_segments([Phone(p.name, p.start + SPEAK_AT, p.end + SPEAK_AT) for p in phones])
-    shape = viseme_weights(segments, np.array([t]))[0] @ VISEME_TARGETS
+    shape = viseme_weights(_spoken_segments(), np.array([t]))[0] @ VISEME_TARGETS
     return {f: float(shape[f - 1]) for f in SPEECH_FAPS}
 
 

@@ -43,6 +43,9 @@ def viseme_weights(segments: list[Segment], times: np.ndarray) -> np.ndarray:
     if not segments:
         out[:, 0] = 1.0
         return out
+    # silence before the first segment and after the last, however far: the mouth comes to rest there
+    # gradually rather than holding a shape and snapping when the last segment is out of reach
+    segments = [Segment(0, -np.inf, segments[0].start), *segments, Segment(0, segments[-1].end, np.inf)]
     starts = np.array([s.start for s in segments])
     ends = np.array([s.end for s in segments])
     alpha = np.array([ALPHA.get(s.viseme, 1.0) for s in segments])
