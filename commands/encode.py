@@ -268,7 +268,7 @@ def _encode_speech(args, fmt: str, to_stdout: bool) -> int:
     the voice's loudness; the voice kept beside the stream (frame 0 at its first sample)."""
     from types import SimpleNamespace
 
-    from fap.speech import speech_frames
+    from fap.speech import speech_frames, unspoken_share
 
     path = Path(args.source)
     if not path.is_file():
@@ -284,6 +284,9 @@ def _encode_speech(args, fmt: str, to_stdout: bool) -> int:
     started = time.perf_counter()
     frames, phones = speech_frames(sound, fps, transcript, where=str(path))
     took = time.perf_counter() - started
+    if phones and (left := unspoken_share(sound, phones)) > 0.3:
+        said = f"{path}: the transcript leaves {left:.0%} of the voice unspoken (is it all of what is said?)"
+        warnings.warn(FapWarning(said), stacklevel=1)
     seq = FapSequence(frames, fps=fps, name=path.stem)
     write(seq, args.output or "-", format=fmt, sidecar=False)
     kept = None

@@ -268,3 +268,15 @@ def test_the_readme_demo_has_the_voice_in_sync(tmp_path):
     jaw = np.array([f.get("open_jaw") for f in seq.frames])
     lag, corr = _peak_lag(envelope_jaw(heard, len(jaw), seq.fps), jaw)
     assert abs(lag) <= 1 and corr > 0.5, (lag, corr)
+
+
+@needs_espeak
+@needs_sphinx
+def test_a_transcript_that_says_less_than_the_voice_is_a_warning(tmp_path):
+    sound, _ = espeak.synthesize(SENTENCES[0])
+    wav = tmp_path / "speech.wav"
+    write_wav(wav, sound)
+    r = run("fap-encode", wav, "--transcript", "hello", "-o", tmp_path / "s.fap")
+    assert r.returncode == 0 and b"warning" in r.stderr and b"unspoken" in r.stderr, r.stderr
+    r = run("fap-encode", wav, "--transcript", SENTENCES[0], "-o", tmp_path / "t.fap")
+    assert r.returncode == 0 and b"warning" not in r.stderr, r.stderr

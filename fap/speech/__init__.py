@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..audio import Sound
 from ..frame import Frame
 from .coarticulation import viseme_frames
-from .envelope import envelope_frames
+from .envelope import envelope_frames, envelope_jaw
 from .phones import Phone, viseme_segments
 
 
@@ -45,4 +47,19 @@ def speech_frames(
     return phones_to_frames(phones, n, fps), phones
 
 
-__all__ = ["Phone", "frame_count", "phones_to_frames", "speech_frames"]
+def unspoken_share(sound: Sound, phones: list[Phone], fps: float = 100.0) -> float:
+    """How much of the voice (the instants where the envelope jaw would open) the aligned phones leave
+    as silence: near 0 for a transcript of this recording, large for one that says less than the voice
+    (pocketsphinx then aligns the few words somewhere and calls the rest a pause)."""
+    n = frame_count(sound, fps)
+    voiced = envelope_jaw(sound, n, fps) > 0.25 * envelope_jaw(sound, n, fps).max(initial=0.0)
+    if not voiced.any():
+        return 0.0
+    spoken = np.zeros(n, bool)
+    for p in phones:
+        if p.viseme != 0:
+            spoken[int(p.start * fps) : int(np.ceil(p.end * fps))] = True
+    return float(np.mean(~spoken[voiced]))
+
+
+__all__ = ["Phone", "frame_count", "phones_to_frames", "speech_frames", "unspoken_share"]
