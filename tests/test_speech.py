@@ -187,13 +187,50 @@ def test_a_sound_without_transcript_moves_the_jaw(tmp_path):
 
 
 @needs_sphinx
-def test_a_word_not_in_the_dictionary_is_one_line(tmp_path):
+def test_a_word_not_in_the_dictionary_is_one_line_naming_them():
+    from fap.errors import FapError
+    from fap.speech.align import align
+
+    with pytest.raises(FapError) as err:  # without espeak-ng's letter-to-sound rules to fall back on
+        align(
+            VOICES["generated"](), "hello xyzzyq world, frobnicatez!", "speech.wav", pronounce_unknown=False
+        )
+    said = str(err.value)
+    assert (
+        "\n" not in said
+        and "speech.wav" in said
+        and "'frobnicatez', 'xyzzyq'" in said
+        and "dictionary" in said
+    )
+
+
+@needs_sphinx
+@pytest.mark.skipif(espeak.available(), reason="espeak-ng is installed: unknown words are pronounced by it")
+def test_a_word_not_in_the_dictionary_is_one_line_from_the_command(tmp_path):
     wav = tmp_path / "speech.wav"
     write_wav(wav, VOICES["generated"]())
     r = run("fap-encode", wav, "--transcript", "hello xyzzyq world, frobnicatez!", "-o", tmp_path / "s.fap")
     assert r.returncode == 1
     assert r.stderr.count(b"\n") == 1 and b"'frobnicatez', 'xyzzyq'" in r.stderr and b"dictionary" in r.stderr
     assert not (tmp_path / "s.fap").exists() and not (tmp_path / "s.wav").exists()
+
+
+@needs_espeak
+@needs_sphinx
+def test_a_word_not_in_the_dictionary_is_said_as_espeak_reads_it(tmp_path):
+    text = "Please frobnicate the xyzzy now."
+    sound, spoken = espeak.synthesize(text)
+    wav = tmp_path / "speech.wav"
+    write_wav(wav, sound)
+    r = run("fap-encode", wav, "--transcript", text, "-o", tmp_path / "s.fap")
+    assert r.returncode == 0, r.stderr
+    assert b"warning" in r.stderr and b"'frobnicate', 'xyzzy'" in r.stderr and b"espeak-ng" in r.stderr
+    frames = fap.read(tmp_path / "s.fap").frames
+    off = [
+        min(abs(b - x) for x in fap1_boundaries(frames, FPS))
+        for b in boundaries(viseme_segments(spoken, sound.seconds))
+    ]
+    assert 1000 * np.median(off) <= BOUNDARY_MS
 
 
 @needs_sphinx

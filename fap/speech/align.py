@@ -6,8 +6,10 @@ API asks: ``set_align_text`` (word alignment), then ``set_alignment`` and a seco
 dictionary takes most of a second; only the transcript's own words are given to the decoder (a small
 dictionary file written for the run), which makes the start about ten times faster.
 
-A word the dictionary lacks is one clear line naming every such word, never a crash; so is a transcript
-that cannot be aligned to the sound (pocketsphinx finds no path).
+A word the dictionary lacks is said as espeak-ng's letter-to-sound rules say it, where espeak-ng is
+installed (a warning names those words); else, and where espeak-ng says nothing, it is one clear line
+naming every such word, never a crash; so is a transcript that cannot be aligned to the sound
+(pocketsphinx finds no path).
 """
 
 from __future__ import annotations
@@ -15,13 +17,14 @@ from __future__ import annotations
 import os
 import re
 import tempfile
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from ..audio import Sound
-from ..errors import FapError
+from ..errors import FapError, FapWarning
 from .phones import Phone
 
 #: The acoustic model's rate.
@@ -75,14 +78,32 @@ def _entries(path: Path, words: set[str]) -> dict[str, list[str]]:
     return found
 
 
-def align(sound: Sound, transcript: str, where: str = "the speech") -> list[Phone]:
-    """The phones of ``transcript`` spoken in ``sound`` (seconds on the sound's clock)."""
+def align(
+    sound: Sound, transcript: str, where: str = "the speech", pronounce_unknown: bool = True
+) -> list[Phone]:
+    """The phones of ``transcript`` spoken in ``sound`` (seconds on the sound's clock). A word the
+    dictionary lacks is said as espeak-ng would say it, where espeak-ng is installed and
+    ``pronounce_unknown`` (with a warning naming those words); else it is an error naming them."""
     words = words_of(transcript)
     if not words:
         raise FapError(f"{where}: the transcript has no words to align")
     model, dict_path = _model()
     entries = _entries(dict_path, set(words))
     missing = sorted({w for w in words if w not in entries})
+    if missing and pronounce_unknown:
+        from . import espeak
+
+        guessed = {w: espeak.pronounce(w) for w in missing}
+        entries |= {w: [f"{w} {' '.join(p)}"] for w, p in guessed.items() if p}
+        if said := [w for w in missing if guessed[w]]:
+            listed = ", ".join(repr(w) for w in said)
+            warnings.warn(
+                FapWarning(
+                    f"{where}: not in the English dictionary: {listed} (said as espeak-ng reads them)"
+                ),
+                stacklevel=2,
+            )
+        missing = [w for w in missing if not guessed[w]]
     if missing:
         listed = ", ".join(repr(w) for w in missing)
         raise FapError(

@@ -91,6 +91,24 @@ def arpabet(mnemonic: str) -> str:
     return "SIL"
 
 
+def pronounce(word: str, voice: str = "en-us") -> list[str]:
+    """How espeak-ng would say ``word`` (its letter-to-sound rules), in ARPAbet: what the aligner is given
+    for a word its dictionary lacks. Empty where espeak-ng is not installed or says nothing."""
+    found = _library()
+    if found is None:
+        return []
+    lib, _ = found
+    lib.espeak_TextToPhonemes.restype = ctypes.c_char_p
+    text = ctypes.c_char_p(word.encode("utf-8"))
+    with _lock:
+        if lib.espeak_SetVoiceByName(voice.encode()) != 0:
+            return []
+        # phonememode: ASCII mnemonics, "|" between phonemes (bits 8-23 hold the separator)
+        out = lib.espeak_TextToPhonemes(ctypes.byref(text), 0, ord("|") << 8) or b""
+    names = [arpabet(m.strip("'\",%=")) for m in out.decode("ascii", "replace").replace(" ", "|").split("|")]
+    return [n for n in names if n != "SIL"]
+
+
 def synthesize(text: str, voice: str = "en-us", words_per_minute: int = 160) -> tuple[Sound, list[Phone]]:
     """``text`` spoken by espeak-ng: the sound (at the library's rate, 22050 Hz) and the phones it says it
     spoke (ARPAbet names; each ends where the next starts, the last at the end of the sound)."""
@@ -131,4 +149,4 @@ def synthesize(text: str, voice: str = "en-us", words_per_minute: int = 160) -> 
     return sound, phones
 
 
-__all__ = ["ESPEAK_ARPABET", "arpabet", "available", "synthesize"]
+__all__ = ["ESPEAK_ARPABET", "arpabet", "available", "pronounce", "synthesize"]
