@@ -31,17 +31,13 @@ from .phones import Phone
 RATE = 16000
 FRAME_S = 0.01
 #: Decoder settings. With pocketsphinx's defaults the first pass failed ("final result does not match
-#: the grammar") on 12 of 16 espeak-ng sentences (4 sentences x 4 speaking rates); with its noise
-#: removal off and beams of 1e-80 one passage of 27 s still failed; with these every sentence tried and
-#: that passage aligned, at the same speed (pocketsphinx 5.1.1; tools/bench_speech.py).
-SETTINGS = {"bestpath": False, "remove_noise": False, "beam": 1e-120, "wbeam": 1e-100, "pbeam": 1e-120}
-#: What is tried, in order, when a pass fails: one espeak-ng passage of 28 s (its sound varies a little
-#: with what the library spoke before) failed with SETTINGS and aligned with each of the others.
-ATTEMPTS = (
-    SETTINGS,
-    {**SETTINGS, "beam": 1e-200, "wbeam": 1e-150, "pbeam": 1e-200},
-    {**SETTINGS, "fsgusefiller": False},  # no optional pauses between the words
-)
+#: the grammar") on 12 of 16 espeak-ng sentences (4 sentences x 4 speaking rates); with its noise removal
+#: off and beams of 1e-80, then 1e-120, one 28 s passage still failed (espeak-ng's sound varies a little
+#: with what it spoke before). With these, 21 of 21 (7 texts, that passage among them, x 3 speaking
+#: rates) aligned at 15x real time in CPU time, as fast as the narrower beams (pocketsphinx 5.1.1).
+SETTINGS = {"bestpath": False, "remove_noise": False, "beam": 1e-200, "wbeam": 1e-150, "pbeam": 1e-200}
+#: What is tried, in order, when a pass still fails: then without optional pauses between the words.
+ATTEMPTS = (SETTINGS, {**SETTINGS, "fsgusefiller": False})
 
 
 def _model() -> tuple[Path, Path]:
