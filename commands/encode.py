@@ -44,7 +44,8 @@ def main(argv: list[str]) -> int:
         "fap-encode",
         "Track a face in a video (its 14 markers, or its landmarks without markers) and encode the"
         " performer's FAPs. SOURCE: a video file, an image folder or glob (one frame per image),"
-        " webcam[:N], or synthetic[:NAME] (the built-in actor; NAME one of "
+        " webcam[:N], a sound file (speech: the face says it, see --transcript), or synthetic[:NAME] (the"
+        " built-in actor; NAME one of "
         + ", ".join(PERFORMANCES)
         + "). Start every session with the protocol: 1 s still and neutral, then (markers only) 2 s of a slow"
         " nod and turn.",
