@@ -160,7 +160,13 @@ def _spoken_segments() -> list[Segment]:
 def _spoken(t: float) -> dict[int, float]:
     """The jaw and lips of the sentence's visemes, coarticulated, ``t`` seconds into the performance."""
     shape = viseme_weights(_spoken_segments(), np.array([t]))[0] @ VISEME_TARGETS
-    return {f: float(shape[f - 1]) for f in SPEECH_FAPS}
+    out = {f: float(shape[f - 1]) for f in SPEECH_FAPS}
+    # One marker (MB) carries the lower lip: its one displacement is the jaw when down and FAP 52 when up,
+    # never both (tracker.head), so the truth is written the same way (the visemes' lip lowering joins
+    # the jaw, MNS both); otherwise the truth would hold what no marker can show.
+    down = out[3] - out[52]
+    out[3], out[52] = max(down, 0.0), max(-down, 0.0)
+    return out
 
 
 def _expressive(t: float) -> dict[int, float]:
