@@ -34,6 +34,17 @@ def main(argv: list[str]) -> int:
     p.add_argument("--input-format", choices=sorted(FORMATS), help="input format (default: sniffed)")
     p.add_argument("--strict", action="store_true", help="fail on the first fault in the input")
     p.add_argument("--rescale-v20", action="store_true", help="divide version 2.0 input values by 20 (VREng)")
+    k = p.add_argument_group("Live Link Face takes (ARKit blendshapes)")
+    k.add_argument(
+        "--swap-mouth",
+        action="store_true",
+        help="exchange mouthLeft and mouthRight when reading a take (some takes have them swapped)",
+    )
+    k.add_argument(
+        "--arkit-map",
+        choices=("semantic", "fitted"),
+        help="blendshapes <-> FAPs: the readable table (default) or the map measured on tracked video",
+    )
     g = p.add_argument_group(".fap text output")
     g.add_argument(
         "--dialect", choices=sorted(DIALECTS), help="dialect to write (default: 'default', read by all)"
@@ -112,6 +123,8 @@ def main(argv: list[str]) -> int:
         format=args.input_format,
         strict=args.strict,
         rescale_v20=args.rescale_v20 or None,
+        swap_mouth=args.swap_mouth or None,
+        arkit_map=args.arkit_map,
         sidecar=not args.no_sidecar,
     )
     body = _body_animation(sequence)
@@ -124,9 +137,12 @@ def main(argv: list[str]) -> int:
             FapWarning(f"the body animation ({body}) is left out: only the FAPs are written"), stacklevel=1
         )
     fba_options["intra_interval"] = intra_frames(args.intra_interval, sequence.fps)
-    options = {"fap-text": text_options, "fba": fba_options, "csv": {"metadata": args.metadata}}.get(
-        fmt.name, {}
-    )
+    options = {
+        "fap-text": text_options,
+        "fba": fba_options,
+        "csv": {"metadata": args.metadata},
+        "livelink": {"arkit_map": args.arkit_map},
+    }.get(fmt.name, {})
     write(sequence, args.output, format=fmt.name, sidecar=not args.no_sidecar, **options)
     if fmt.name == "fba":
         _say_quantisation(sequence, args.output, args.fap_quant)

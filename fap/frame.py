@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .arkit import ArkitTrack
 from .checks import check_field, check_number
 from .conformation import Conformation
 from .errors import FapValueError
@@ -186,6 +187,9 @@ class FapSequence:
     name: str = ""
     conformation: Conformation | None = None
     info: SourceInfo | None = None
+    #: The ARKit blendshape weights the frames came from (a Live Link Face take), where a reader kept
+    #: them: a writer of blendshapes gives them back exactly instead of solving them from the FAPs.
+    arkit: ArkitTrack | None = None
 
     def __post_init__(self) -> None:
         if not (self.fps > 0 and np.isfinite(self.fps)):

@@ -12,6 +12,7 @@ from .csv_format import looks_like_csv, read_csv, write_csv
 from .fap_text import DIALECTS, looks_like_fap_text, read_fap_text, write_fap_text
 from .fba_format import looks_like_fba, read_fba, write_fba
 from .jsonl import looks_like_jsonl, read_jsonl, write_jsonl
+from .livelink import looks_like_livelink, read_livelink, write_livelink
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,18 @@ register(
         read_jsonl,
         _text_writer(write_jsonl),
         carries_conformation=True,
+    )
+)
+register(
+    Format(
+        "livelink",
+        "Live Link Face CSV take: ARKit's 52 blendshapes and head rotations per row (Epic's iPhone app)",
+        (),  # a .csv name means the FAP table; a take is sniffed from its header, or asked for by name
+        looks_like_livelink,
+        read_livelink,
+        _text_writer(write_livelink),
+        write_options=("arkit_map",),
+        read_options=("swap_mouth", "arkit_map"),
     )
 )
 register(
