@@ -8,13 +8,17 @@ import sys
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from fap.audio import COPIED, Sound, audio_sidecar_path, copy_audio, read_audio, sidecar_audio, write_wav
 from fap.errors import FapError, FapWarning
 from fap.fba.streaming import FbaStream
 from fap.formats import FORMATS
 from fap.formats.fdp_files import write_visage_fdp
 from fap.frame import FapSequence
-from fap.io import is_special, read, temporary_beside, write, write_sidecar
+from fap.formats.livelink import weights_csv
+from fap.io import atomic_write, is_special, read, temporary_beside, write, write_sidecar
+from fap.net.bridges import is_bridge_url, open_bridge_sender
 from fap.net.others import VrengSender, push_to_xface
 from fap.net.sender import open_sender
 from fap.net.urls import parse_url
@@ -86,7 +90,15 @@ def main(argv: list[str]) -> int:
         "--to",
         action="append",
         metavar="URL",
-        help="also send live: udp://HOST:PORT, tcp://HOST:PORT (connect) or tcp://:PORT (listen); repeatable",
+        help="also send live: udp://HOST:PORT, tcp://HOST:PORT (connect) or tcp://:PORT (listen);"
+        " livelink://HOST:11111 (Live Link Face's datagrams) or vmc://HOST:39539 (VMC: ARKit and VRM"
+        " blendshapes, head bone); repeatable",
+    )
+    p.add_argument(
+        "--blendshapes",
+        metavar="FILE.csv",
+        help="also write the markerless tracker's 52 ARKit blendshape scores per frame, as a Live Link Face"
+        " CSV (MediaPipe has no tongueOut: written 0)",
     )
     p.add_argument(
         "--wire",
@@ -99,14 +111,18 @@ def main(argv: list[str]) -> int:
     args = p.parse_args(argv)
 
     fmt = args.format or ("fba" if args.output is None else _format_for(args.output))
-    endpoints = [parse_url(u) for u in args.to or []]
+    bridges = [u for u in args.to or [] if is_bridge_url(u)]
+    endpoints = [parse_url(u) for u in args.to or [] if not is_bridge_url(u)]
     # sending live writes no stream unless -o asks for one (-o - for stdout)
-    keep = args.output is not None or not endpoints
+    keep = args.output is not None or not (endpoints or bridges)
     to_stdout = keep and args.output in (None, "-")
     if to_stdout and fmt == "fba" and sys.stdout.isatty():
         raise FapError("refusing to write a binary stream to a terminal: use -o FILE or a pipe")
     check_output(args.output)
     check_output(args.debug_video, "debug video")
+    check_output(args.blendshapes, "blendshapes CSV")
+    if args.blendshapes and args.tracker == "markers":
+        raise FapError("--blendshapes needs the markerless tracker (--tracker landmarks or auto)")
     if args.debug_video and Path(args.debug_video).suffix.lower() not in (".mkv", ".mp4", ".avi"):
         raise FapError(f"{args.debug_video}: the debug video is a .mkv, .mp4 or .avi file")
     source = open_source(args.source, fps=args.fps)
@@ -123,6 +139,7 @@ def main(argv: list[str]) -> int:
         focal=args.focal,
         debug_video=args.debug_video,
         max_frames=args.max_frames,
+        blendshapes=bool(args.blendshapes),
     )
     progress = _Progress(source, quiet=args.quiet)
     progress.session = session
@@ -132,8 +149,14 @@ def main(argv: list[str]) -> int:
     sink = _FbaSink(args, source.fps, to_stdout, live=source.live) if keep and fmt == "fba" else None
     frames = []
     live = _Live(endpoints, args, source.fps) if endpoints else None
+    senders = [open_bridge_sender(u, source.fps) for u in bridges]
+    for b in senders:
+        if not args.quiet:
+            print(f"fap-encode: sending {b}", file=sys.stderr, flush=True)
     try:
         for frame in session:
+            for b in senders:
+                b.send_frame(frame)
             if live is not None:
                 live.send(frame, session.tracker)
             if sink is not None:
@@ -148,8 +171,12 @@ def main(argv: list[str]) -> int:
         raise
     finally:
         source.close()
+        for b in senders:
+            b.close()
         if live is not None:
             live.close(frames, session, source.fps)
+        if args.blendshapes:
+            _write_blendshapes(args.blendshapes, session, source.fps, args.quiet)
     if session.stats.tracked == 0:
         if sink is not None:
             sink.abandon()  # a stream of no frame is no stream: nothing is written
@@ -238,6 +265,27 @@ def _copied_suffix(path: Path) -> str | None:
 
     with av.open(str(path)) as container:
         return COPIED.get(container.streams.audio[0].codec_context.name)
+
+
+def _write_blendshapes(path: str, session, fps: float, quiet: bool) -> None:
+    """The scores the landmark tracker gave, one row per tracked frame (the source's frame numbers)."""
+    scores = session.blendshapes
+    if session.choice == "markers":
+        warnings.warn(
+            FapWarning(f"{path} not written: the markers were tracked, not the landmarks"), stacklevel=1
+        )
+        return
+    if not scores:
+        return
+    atomic_write(
+        Path(path), weights_csv([i for i, _ in scores], np.array([w for _, w in scores]), fps).encode()
+    )
+    if not quiet:
+        print(
+            f"fap-encode: {count(len(scores), 'frame')} of blendshape scores -> {path} (tongueOut 0: the"
+            " tracker has none)",
+            file=sys.stderr,
+        )
 
 
 def _format_for(path: str) -> str:

@@ -14,6 +14,7 @@ from fap.errors import FapError
 from fap.formats import FORMATS
 from fap.frame import FapSequence, Frame
 from fap.io import output_format, read, write
+from fap.net.bridges import is_bridge_url, open_bridge_receiver
 from fap.net.receiver import Receiver
 from fap.net.urls import is_url, parse_url
 from fap.words import count
@@ -67,7 +68,9 @@ def main(argv: list[str]) -> int:
     p.add_argument(
         "--rescale-v20", action="store_true", help="divide version 2.0 .fap values by 20 (as VREng does)"
     )
-    g = p.add_argument_group("live input (udp://:PORT, tcp://:PORT to listen, tcp://HOST:PORT to connect)")
+    g = p.add_argument_group(
+        "live input (udp://:PORT, tcp://:PORT to listen, tcp://HOST:PORT to connect; livelink://:11111, vmc://:39540)"
+    )
     g.add_argument(
         "--wire",
         choices=("fba", "vreng", "xface"),
@@ -92,7 +95,7 @@ def main(argv: list[str]) -> int:
         print("fap-play: error: give the stream to play (or --list)", file=sys.stderr)
         return EXIT_USAGE
     _check_outputs(args)
-    if is_url(args.input):
+    if is_url(args.input) or is_bridge_url(args.input):
         if args.audio:
             raise FapError("--audio applies to a stream from a file, not a live one")
         return _play_live(args)
@@ -228,10 +231,13 @@ def _play_live(args) -> int:
     renders slower than the frames come is not allowed to fall behind: a frame that is already late
     is not rendered, the last picture is shown (or written) again in its place, and the drops are
     counted in the summary."""
-    endpoint = parse_url(args.input)
-    if args.wire == "vreng" and endpoint.scheme != "udp":
-        raise FapError(f"{args.input}: VREng's datagrams arrive over UDP: give udp://:PORT")
-    receiver = Receiver(endpoint, idle=args.idle, max_frames=args.frames, xface=args.wire == "xface")
+    if is_bridge_url(args.input):  # Live Link Face or VMC: ARKit blendshapes (fap/net/bridges.py)
+        receiver = open_bridge_receiver(args.input, idle=args.idle, max_frames=args.frames)
+    else:
+        endpoint = parse_url(args.input)
+        if args.wire == "vreng" and endpoint.scheme != "udp":
+            raise FapError(f"{args.input}: VREng's datagrams arrive over UDP: give udp://:PORT")
+        receiver = Receiver(endpoint, idle=args.idle, max_frames=args.frames, xface=args.wire == "xface")
     if not args.quiet:
         print(f"fap-play: {receiver.describe()}", file=sys.stderr, flush=True)
     faces = sink = image = None

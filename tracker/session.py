@@ -12,10 +12,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fap.arkit import NUM_SHAPES, shape_index
 from fap.frame import Frame
 
 from .debug import DebugVideo, draw, draw_landmarks
 from .layout import DEFAULT_LAYOUT, Layout
+from .landmarker import BLENDSHAPE_NAMES
 from .markerless import LandmarkTracker
 from .smoothing import Gaussian, NoFilter, OneEuro
 from .sources import ImageSource, Source
@@ -36,6 +38,17 @@ class Stats:
     gaps: int = 0  # frames without a face once tracking (the landmark tracker): no FAP frame for them
     seconds_tracking: float = 0.0
     notes: list[str] = field(default_factory=list)
+
+
+def arkit_scores(scores: np.ndarray) -> np.ndarray:
+    """The blendshape network's 52 outputs (``_neutral`` first, no tongueOut) as the 52 ARKit weights in
+    ARKit's enum order, tongueOut 0."""
+    out = np.zeros(NUM_SHAPES)
+    for name, value in zip(BLENDSHAPE_NAMES, scores, strict=True):
+        index = shape_index(name)
+        if index is not None:
+            out[index] = value
+    return out
 
 
 def make_filter(kind: str, fps: float, sigma: float = 1.0):
@@ -62,12 +75,14 @@ class Session:
         focal: float | None = None,
         debug_video: str | None = None,
         max_frames: int | None = None,
+        blendshapes: bool = False,
     ) -> None:
         if tracker not in TRACKERS:
             raise ValueError(f"tracker must be one of {', '.join(TRACKERS)}, got {tracker!r}")
         self.source = source
         self.kind = tracker
         self.layout = layout
+        self.want_blendshapes = blendshapes
         # auto starts with the marker tracker and swaps it for the landmark tracker when the first second
         # shows no markers (see _choose); either way ``tracker`` is always a tracker.
         self.tracker: Tracker | LandmarkTracker = (
@@ -83,6 +98,9 @@ class Session:
         self.filter = make_filter(self.smoothing, source.fps, sigma)
         self.debug_video = debug_video
         self.max_frames = max_frames
+        #: With ``blendshapes``, the landmark tracker's 52 scores of every tracked frame, as (source frame
+        #: number, weights in ARKit's enum order) (see :func:`arkit_scores`).
+        self.blendshapes: list[tuple[int, np.ndarray]] = []
         self.stats = Stats()
         #: Called with ``stats`` after every source frame, the initialisation's too (for progress).
         self.on_source_frame: Callable[[Stats], None] | None = None
@@ -91,7 +109,11 @@ class Session:
 
     def _landmark_tracker(self) -> LandmarkTracker:
         # A folder of photographs: each image is its own face, found afresh (one frame per image).
-        return LandmarkTracker(fps=self.source.fps, stills=isinstance(self.source, ImageSource))
+        return LandmarkTracker(
+            fps=self.source.fps,
+            stills=isinstance(self.source, ImageSource),
+            blendshapes=self.want_blendshapes,
+        )
 
     def __iter__(self) -> Iterator[Frame]:
         debug = None
@@ -132,6 +154,8 @@ class Session:
                         yield self._frame(item, smooth, tracker.faps)
                     self.filter = make_filter(self.smoothing, self.source.fps, self.sigma)
                     continue
+                if self.want_blendshapes and isinstance(tracker, LandmarkTracker):
+                    self.blendshapes.append((index, arkit_scores(result.face.blendshapes)))
                 values = np.array([result.faps[f] for f in tracker.faps])
                 for item, smooth in self.filter.push(index, values):
                     yield self._frame(item, smooth, tracker.faps)
