@@ -15,8 +15,8 @@ from fap.errors import FapError, FapWarning
 from fap.fba.streaming import FbaStream
 from fap.formats import FORMATS
 from fap.formats.fdp_files import write_visage_fdp
-from fap.frame import FapSequence
 from fap.formats.livelink import weights_csv
+from fap.frame import FapSequence
 from fap.io import atomic_write, is_special, read, temporary_beside, write, write_sidecar
 from fap.net.bridges import is_bridge_url, open_bridge_sender
 from fap.net.others import VrengSender, push_to_xface

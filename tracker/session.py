@@ -16,8 +16,8 @@ from fap.arkit import NUM_SHAPES, shape_index
 from fap.frame import Frame
 
 from .debug import DebugVideo, draw, draw_landmarks
-from .layout import DEFAULT_LAYOUT, Layout
 from .landmarker import BLENDSHAPE_NAMES
+from .layout import DEFAULT_LAYOUT, Layout
 from .markerless import LandmarkTracker
 from .smoothing import Gaussian, NoFilter, OneEuro
 from .sources import ImageSource, Source

@@ -33,8 +33,8 @@ from ..arkit import (
     shape_index,
 )
 from ..errors import FapFormatError
-from ..frame import FapSequence, Frame, SourceInfo
 from ..fapu import AU
+from ..frame import FapSequence, Frame, SourceInfo
 from ..table import NUM_FAPS
 from ..words import quoted
 from .faults import Faults, mode_for
