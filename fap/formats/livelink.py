@@ -99,6 +99,7 @@ def read_livelink(
         raise FapFormatError(
             "no header row: expected 'Timecode,BlendShapeCount,...'", source=source
         ) from None
+    frame_col = next((c for c, n in enumerate(header) if n.lower() == "frame"), None)
     shape_cols: list[tuple[int, int]] = []  # (column, shape index)
     rot_cols: list[tuple[int, int]] = []
     ignored = []
@@ -110,7 +111,7 @@ def read_livelink(
             shape_cols.append((col, index))
         elif name.lower() in _ROT_LOWER:
             rot_cols.append((col, _ROT_LOWER[name.lower()]))
-        elif name:
+        elif name and col != frame_col:
             ignored.append(name)
     if not shape_cols:
         raise FapFormatError("no ARKit blendshape column (EyeBlinkLeft, JawOpen, ...)", source=source, line=1)
@@ -119,12 +120,14 @@ def read_livelink(
     if ignored:
         info.warnings.append(f"columns not read: {', '.join(ignored)}")
     info.note(f"{len(shape_cols)} blendshapes" + (f", {len(rot_cols)} rotations" if rot_cols else ""))
-    weights, rotations, times, codes = [], [], [], []
+    weights, rotations, times, codes, numbers = [], [], [], [], []
     for line_no, row in enumerate(rows, start=2):
         if not any(cell.strip() for cell in row):
             continue
         try:
             w, r = _row(row, header, shape_cols, rot_cols, line_no)
+            if frame_col is not None:
+                numbers.append(_frame_number(row, frame_col, line_no))
         except FapFormatError as err:
             handler.stop(err, len(weights))
             break
@@ -138,7 +141,12 @@ def read_livelink(
         w[:, list(_MOUTH)] = w[:, list(_MOUTH[::-1])]
         info.note("mouthLeft and mouthRight swapped")
     seconds, rate = _times(times, fps, info)
-    indices = np.round(seconds * rate).astype(int)
+    if frame_col is not None:
+        # the tracker's own CSV: each row's source frame number, its time that number over the rate
+        indices = np.array(numbers, int)
+        seconds = indices / rate
+    else:
+        indices = np.round(seconds * rate).astype(int)
     mapping = get_map(arkit_map or "semantic")
     values = mapping.to_faps(w) if len(w) else np.zeros((0, NUM_FAPS))
     mask = np.zeros(NUM_FAPS, bool)
@@ -181,6 +189,13 @@ def _row(row, header, shape_cols, rot_cols, line_no):
     return w, r
 
 
+def _frame_number(row, col: int, line_no: int) -> int:
+    cell = row[col].strip() if col < len(row) else ""
+    if not cell.isdigit():
+        raise FapFormatError(f"column 'frame': expected a frame number, got {quoted(cell)}", line=line_no)
+    return int(cell)
+
+
 def _times(times: list[float | None], fps: float | None, info: SourceInfo) -> tuple[np.ndarray, float]:
     """Each row's seconds from the first, and the capture rate."""
     n = len(times)
@@ -204,8 +219,10 @@ def _times(times: list[float | None], fps: float | None, info: SourceInfo) -> tu
     return np.arange(n) / rate, rate
 
 
-def write_livelink(sequence: FapSequence, *, arkit_map: str | None = None) -> str:
-    """The take's CSV: the header Live Link Face writes (61 values), then one row per frame."""
+def write_livelink(sequence: FapSequence, *, arkit_map: str | None = None, frame_column: bool = False) -> str:
+    """The take's CSV: the header Live Link Face writes (61 values), then one row per frame; with
+    ``frame_column``, a last column ``frame`` holds each row's frame number (importers that read by name
+    pass over it; ones that read by position read the 61 values before it)."""
     frames = list(sequence)
     indices = [f.index for f in frames]
     track = sequence.arkit
@@ -223,19 +240,23 @@ def write_livelink(sequence: FapSequence, *, arkit_map: str | None = None) -> st
         codes = None
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
-    w.writerow(["Timecode", "BlendShapeCount", *LIVELINK_CSV_NAMES, *LIVELINK_ROTATIONS])
+    extra = ["frame"] if frame_column else []
+    w.writerow(["Timecode", "BlendShapeCount", *LIVELINK_CSV_NAMES, *LIVELINK_ROTATIONS, *extra])
     order = [shape_index(n) for n in LIVELINK_CSV_NAMES]
     rot = np.nan_to_num(rotations, nan=0.0)
     for k, frame in enumerate(frames):
         code = codes[k] if codes else format_timecode(sequence.frame_time(frame))
         cells = [f"{v:.10f}" for v in weights[k, order]] + [f"{v:.10f}" for v in rot[k]]
-        w.writerow([code, str(NUM_SHAPES + len(LIVELINK_ROTATIONS)), *cells])
+        last = [str(frame.index)] if frame_column else []
+        w.writerow([code, str(NUM_SHAPES + len(LIVELINK_ROTATIONS)), *cells, *last])
     return out.getvalue()
 
 
 def weights_csv(indices, weights: np.ndarray, fps: float) -> str:
-    """Scores per frame (``indices``: the source's frame numbers) as a Live Link Face CSV, timecodes at
-    ``fps`` from frame 0 and the rotations 0 (the tracker writes them with ``fap-encode --blendshapes``)."""
+    """Scores per frame (``indices``: the source's frame numbers, also in a last ``frame`` column) as a Live
+    Link Face CSV: every ARKit column, each row's timecode its frame number over the stream's ``fps``
+    (written with the app's 60 frames a second in the ``FF`` field, so any importer reads the same time),
+    the rotations 0 (the tracker writes them with ``fap-encode --blendshapes``)."""
     seq = FapSequence(
         [Frame(index=int(i), time=int(i) / fps) for i in indices],
         fps=fps,
@@ -245,7 +266,7 @@ def weights_csv(indices, weights: np.ndarray, fps: float) -> str:
             np.zeros((len(indices), len(LIVELINK_ROTATIONS))),
         ),
     )
-    return write_livelink(seq)
+    return write_livelink(seq, frame_column=True)
 
 
 __all__ = [
