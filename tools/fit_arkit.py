@@ -60,7 +60,9 @@ def as_map(coef: np.ndarray, provenance: str) -> ArkitMap:
 def rms_by_unit(err: np.ndarray) -> tuple[float, float]:
     """RMS over the displacement FAPs (FAPU) and over the eyeballs (degrees)."""
     au = np.array([fap(f).fapu == "AU" for f in EXPRESSION_FAPS])
-    return float(np.sqrt((err[:, ~au] ** 2).mean())), float(np.degrees(np.sqrt((err[:, au] ** 2).mean()) * 1e-5))
+    return float(np.sqrt((err[:, ~au] ** 2).mean())), float(
+        np.degrees(np.sqrt((err[:, au] ** 2).mean()) * 1e-5)
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
