@@ -94,7 +94,8 @@ def main(argv: list[str] | None = None) -> int:
         f"{len(script)} scripted FAP vectors (each semantic shape ramped alone, then mixtures), tracked by "
         "tracker.markerless.LandmarkTracker with the blendshape network; ridge least squares FAPs = B w + c "
         f"(alpha {args.alpha:g}) on {len(faps)} frames. Held-out fifth: {pred[0]:.1f} FAPU RMS "
-        f"(spread {spread[0]:.1f}), eyeballs {pred[1]:.2f} degrees. tongueOut: the semantic column (no score). "
+        f"(spread {spread[0]:.1f}), eyeballs {pred[1]:.2f} degrees. "
+        "tongueOut: the semantic column (no score). "
         f"Shapes whose score moved by under 0.05 (columns poorly determined): {', '.join(quiet) or 'none'}."
     )
     m = as_map(coef, provenance)
