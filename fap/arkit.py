@@ -138,19 +138,33 @@ class ArkitMap:
         norm = float(np.abs(a).max()) or 1.0
         a = a / norm
         target = (f[:, rows] - self.offset[rows]) * scale / norm
-        keep = m[:, rows].astype(float)
-        target = target * keep
+        keep = m[:, rows]
         w = np.zeros((f.shape[0], NUM_SHAPES))
-        step = 1.0 / (np.linalg.norm(a, 2) ** 2 + ridge)
-        y, t = w.copy(), 1.0
-        for _ in range(iterations):
-            residual = (y @ a.T) * keep - target
-            grad = residual @ a + ridge * y
-            nxt = np.clip(y - step * grad, 0.0, 1.0)
-            t_next = (1 + np.sqrt(1 + 4 * t * t)) / 2
-            y = nxt + ((t - 1) / t_next) * (nxt - w)
-            w, t = nxt, t_next
+        # Frames that set the same FAPs share one normal matrix: the iteration is then a 52 x 52 product
+        # per step (a live frame costs a few milliseconds, a file's frames go together).
+        patterns, which = np.unique(keep, axis=0, return_inverse=True)
+        for k, pattern in enumerate(patterns):
+            sel = np.flatnonzero(which.reshape(-1) == k)
+            ak = a[pattern]
+            q = ak.T @ ak + ridge * np.eye(NUM_SHAPES)
+            w[sel] = _box_least_squares(q, target[np.ix_(sel, np.flatnonzero(pattern))] @ ak, iterations)
         return w
+
+
+def _box_least_squares(q: np.ndarray, b: np.ndarray, iterations: int) -> np.ndarray:
+    """Rows w minimising 1/2 w Q w' - b w' with 0 <= w <= 1: accelerated projected gradient (FISTA), stopped
+    early once no weight moves by 1e-9."""
+    step = 1.0 / float(np.linalg.eigvalsh(q)[-1])
+    w = np.zeros_like(b)
+    y, t = w.copy(), 1.0
+    for i in range(iterations):
+        nxt = np.clip(y - step * (y @ q - b), 0.0, 1.0)
+        t_next = (1 + np.sqrt(1 + 4 * t * t)) / 2
+        y = nxt + ((t - 1) / t_next) * (nxt - w)
+        if i % 25 == 24 and np.abs(nxt - w).max() < 1e-9:
+            return nxt
+        w, t = nxt, t_next
+    return w
 
 
 def _parse_semantic(text: str) -> np.ndarray:
