@@ -143,6 +143,25 @@ class DatagramReceiver:
         self._sock.close()
 
 
+class Pacer:
+    """Holds frames back to their own instant (frame number over the rate, from the first one sent): an
+    avatar app is driven at the frame rate even from a file tracked faster than real time (a camera or
+    ``--realtime`` is paced already, and then this never waits)."""
+
+    def __init__(self, fps: float) -> None:
+        self.fps = fps
+        self.start: tuple[float, int] | None = None
+
+    def wait(self, index: int) -> None:
+        now = time.monotonic()
+        if self.start is None or index < self.start[1]:
+            self.start = (now, index)
+            return
+        due = self.start[0] + (index - self.start[1]) / self.fps
+        if due > now:
+            time.sleep(min(due - now, 1.0))
+
+
 def udp_sender(endpoint: Endpoint) -> socket.socket:
     if endpoint.listen:
         raise FapError(

@@ -22,7 +22,7 @@ import numpy as np
 from ..arkit import LIVELINK_ROTATIONS, NUM_SHAPES
 from ..errors import FapError
 from ..frame import Frame
-from .bridges import DatagramReceiver, arkit_from_frame, frame_from_arkit, udp_sender
+from .bridges import DatagramReceiver, Pacer, arkit_from_frame, frame_from_arkit, udp_sender
 from .urls import Endpoint
 
 VERSION = 6
@@ -120,12 +120,13 @@ class LiveLinkReceiver(DatagramReceiver):
 
 
 class LiveLinkSender:
-    """``--to livelink://HOST:11111``: one datagram per frame, weights solved from the FAPs."""
+    """``--to livelink://HOST:11111``: a datagram per frame at the frame rate, weights solved from FAPs."""
 
     def __init__(self, endpoint: Endpoint, fps: float) -> None:
         self.endpoint = endpoint
         self.fps = fps
         self.sock = udp_sender(endpoint)
+        self.pacer = Pacer(fps)
         self.device = str(uuid.uuid4()).upper()
         self.sent = 0
 
@@ -138,6 +139,7 @@ class LiveLinkSender:
         packet = encode_packet(
             np.concatenate([weights, rot]), frame=frame.index, fps=round(self.fps), device=self.device
         )
+        self.pacer.wait(frame.index)
         try:
             self.sock.send(packet)
             self.sent += 1

@@ -22,7 +22,7 @@ import numpy as np
 from ..arkit import ARKIT_NAMES, NUM_SHAPES, shape_index
 from ..errors import FapError
 from ..frame import Frame
-from .bridges import DatagramReceiver, arkit_from_frame, frame_from_arkit, udp_sender
+from .bridges import DatagramReceiver, Pacer, arkit_from_frame, frame_from_arkit, udp_sender
 from .urls import Endpoint
 
 
@@ -124,17 +124,19 @@ def vmc_bundle(weights: np.ndarray, pose: tuple[float, float, float], seconds: f
 
 
 class VmcSender:
-    """``--to vmc://HOST:39539``: a bundle per frame, as it is tracked (so at the frame rate)."""
+    """``--to vmc://HOST:39539``: a bundle per frame at the frame rate (:class:`~fap.net.bridges.Pacer`)."""
 
     def __init__(self, endpoint: Endpoint, fps: float) -> None:
         _osc()  # says at once if python-osc is missing
         self.endpoint = endpoint
         self.fps = fps
         self.sock = udp_sender(endpoint)
+        self.pacer = Pacer(fps)
         self.sent = 0
 
     def send_frame(self, frame: Frame) -> None:
         weights, pose = arkit_from_frame(frame)
+        self.pacer.wait(frame.index)
         try:
             self.sock.send(vmc_bundle(weights, pose, frame.index / self.fps))
             self.sent += 1
