@@ -142,8 +142,13 @@ def read_livelink(
         info.note("mouthLeft and mouthRight swapped")
     seconds, rate = _times(times, fps, info)
     if frame_col is not None:
-        # the tracker's own CSV: each row's source frame number, its time that number over the rate
+        # the tracker's own CSV: each row's source frame number (gaps between them), its time that
+        # number over the rate, the rate frames per second of timecode between rows
         indices = np.array(numbers, int)
+        steps = np.diff(seconds)
+        ok = steps > 0
+        if ok.any() and not fps:
+            rate = _snap(float(np.median(np.diff(indices)[ok] / steps[ok])))
         seconds = indices / rate
     else:
         indices = np.round(seconds * rate).astype(int)
@@ -196,6 +201,12 @@ def _frame_number(row, col: int, line_no: int) -> int:
     return int(cell)
 
 
+def _snap(rate: float) -> float:
+    """A measured rate as the common one it is within 2 % of (else to 3 decimals)."""
+    near = min(_RATES, key=lambda r: abs(r - rate))
+    return near if abs(near - rate) < 0.02 * near else round(rate, 3)
+
+
 def _times(times: list[float | None], fps: float | None, info: SourceInfo) -> tuple[np.ndarray, float]:
     """Each row's seconds from the first, and the capture rate."""
     n = len(times)
@@ -207,9 +218,7 @@ def _times(times: list[float | None], fps: float | None, info: SourceInfo) -> tu
         if fps:
             rate = float(fps)
         elif len(steps):
-            rate = 1.0 / float(np.median(steps))
-            near = min(_RATES, key=lambda r: abs(r - rate))
-            rate = near if abs(near - rate) < 0.02 * near else round(rate, 3)
+            rate = _snap(1.0 / float(np.median(steps)))
         else:
             rate = float(TIMECODE_RATE)
         return t, rate
