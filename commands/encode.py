@@ -15,6 +15,8 @@ from fap.formats import FORMATS
 from fap.formats.fdp_files import write_visage_fdp
 from fap.frame import FapSequence
 from fap.io import is_special, read, temporary_beside, write, write_sidecar
+from fap.net.nats_address import RelayAddress, is_relay_url, parse_relay_url
+from fap.net.nats_publisher import RelayPublisher
 from fap.net.others import VrengSender, push_to_xface
 from fap.net.sender import open_sender
 from fap.net.urls import parse_url
@@ -86,8 +88,10 @@ def main(argv: list[str]) -> int:
         "--to",
         action="append",
         metavar="URL",
-        help="also send live: udp://HOST:PORT, tcp://HOST:PORT (connect) or tcp://:PORT (listen); repeatable",
+        help="also send live: udp://HOST:PORT, tcp://HOST:PORT (connect), tcp://:PORT (listen), or"
+        " nats://[TOKEN@]HOST:PORT/ROOM/NAME (publish on a relay, see fap-relay); repeatable",
     )
+    p.add_argument("--token", help="the relay's token, where a nats:// URL does not carry one")
     p.add_argument(
         "--wire",
         choices=("fba", "vreng", "vreng-2.0", "xface"),
@@ -99,7 +103,12 @@ def main(argv: list[str]) -> int:
     args = p.parse_args(argv)
 
     fmt = args.format or ("fba" if args.output is None else _format_for(args.output))
-    endpoints = [parse_url(u) for u in args.to or []]
+    endpoints = [
+        parse_relay_url(u, performer=True).with_token(args.token) if is_relay_url(u) else parse_url(u)
+        for u in args.to or []
+    ]
+    if args.wire != "fba" and any(isinstance(e, RelayAddress) for e in endpoints):
+        raise FapError(f"a relay (nats://) carries the FBA bitstream only, not --wire {args.wire}")
     # sending live writes no stream unless -o asks for one (-o - for stdout)
     keep = args.output is not None or not endpoints
     to_stdout = keep and args.output in (None, "-")
@@ -301,6 +310,17 @@ class _Live:
         self.endpoints, self.args, self.fps = endpoints, args, fps
         self.senders = None
         self.stream = None
+        # a relay is joined at once, so that a wrong address or token stops the session before the
+        # tracking starts; the room sees the performer (initialising) until the first frame
+        self.relays = []
+        try:
+            for e in endpoints:
+                if isinstance(e, RelayAddress):
+                    self.relays.append(RelayPublisher(e, None, fps))
+        except BaseException:
+            for r in self.relays:
+                r.close()
+            raise
 
     def send(self, frame, tracker) -> None:
         if self.senders is None:
@@ -312,7 +332,11 @@ class _Live:
                     intra_interval=self.args.intra_interval,
                     flush_each_frame=True,
                 )
-                self.senders = open_sender(self.endpoints, fdp)
+                sockets = [e for e in self.endpoints if not isinstance(e, RelayAddress)]
+                self.senders = open_sender(sockets, fdp) if sockets else []
+                for relay in self.relays:
+                    relay.set_conformation(fdp)
+                self.senders += self.relays
             elif self.args.wire.startswith("vreng"):
                 version = "2.0" if self.args.wire == "vreng-2.0" else "2.1"
                 self.senders = [VrengSender(e, self.fps, version=version) for e in self.endpoints]
@@ -334,6 +358,8 @@ class _Live:
         for e in self.endpoints:
             if self.args.wire == "xface":
                 told.append(f"the session goes to the Xface player at {e} when it ends")
+            elif isinstance(e, RelayAddress):
+                told.append(f"publishing {e.name} in room {e.room} on the relay {e.server}")
             elif e.listen:
                 told.append(f"listening on tcp://{e.bind_host}:{e.port}: receivers connect now")
             else:
@@ -341,7 +367,7 @@ class _Live:
         return "; ".join(told)
 
     def close(self, frames, session, fps: float) -> None:
-        for s in self.senders or []:
+        for s in self.senders if self.senders is not None else self.relays:
             s.close()
         if self.args.wire == "xface" and frames:
             conformation = session.tracker.conformation if session.tracker.ready else None

@@ -14,6 +14,8 @@ from fap.errors import FapError
 from fap.formats import FORMATS
 from fap.frame import FapSequence, Frame
 from fap.io import output_format, read, write
+from fap.net.nats_address import is_relay_url, parse_relay_url
+from fap.net.nats_receiver import PerformerReceiver
 from fap.net.receiver import Receiver
 from fap.net.urls import is_url, parse_url
 from fap.words import count
@@ -67,7 +69,10 @@ def main(argv: list[str]) -> int:
     p.add_argument(
         "--rescale-v20", action="store_true", help="divide version 2.0 .fap values by 20 (as VREng does)"
     )
-    g = p.add_argument_group("live input (udp://:PORT, tcp://:PORT to listen, tcp://HOST:PORT to connect)")
+    g = p.add_argument_group(
+        "live input (udp://:PORT, tcp://:PORT to listen, tcp://HOST:PORT to connect; a relay's"
+        " nats://[TOKEN@]HOST:PORT/ROOM/NAME for one performer, nats://HOST:PORT/ROOM for the whole room)"
+    )
     g.add_argument(
         "--wire",
         choices=("fba", "vreng", "xface"),
@@ -81,6 +86,13 @@ def main(argv: list[str]) -> int:
         type=positive(),
         help="stop after this many seconds without data, once the first has come (default: wait)",
     )
+    g.add_argument("--token", help="the relay's token, where the nats:// URL does not carry one")
+    g.add_argument(
+        "--panels",
+        type=int_in(1, 64),
+        default=4,
+        help="a room: how many performers are shown at once (a fixed grid; default 4)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
     args = p.parse_args(argv)
     if args.list:
@@ -92,10 +104,19 @@ def main(argv: list[str]) -> int:
         print("fap-play: error: give the stream to play (or --list)", file=sys.stderr)
         return EXIT_USAGE
     _check_outputs(args)
-    if is_url(args.input):
+    if is_url(args.input) or is_relay_url(args.input):
         if args.audio:
             raise FapError("--audio applies to a stream from a file, not a live one")
-        return _play_live(args)
+        if is_relay_url(args.input):
+            address = parse_relay_url(args.input).with_token(args.token)
+            if address.name is None:
+                from .room import play_room  # the room's mosaic
+
+                return play_room(args, address)
+            if args.wire != "fba":
+                raise FapError(f"{address}: a relay carries the FBA bitstream only, not --wire {args.wire}")
+            return _play_live(args, PerformerReceiver(address, idle=args.idle, max_frames=args.frames))
+        return _play_live(args, _socket_receiver(args))
     seq = read(args.input, format=args.input_format, rescale_v20=True if args.rescale_v20 else None)
     if not len(seq):
         fault = seq.info.fault if seq.info else None
@@ -223,15 +244,20 @@ def _record(args, played: list, fps: float, conformation) -> None:
         write(FapSequence(played, fps=fps, conformation=conformation), args.record)
 
 
-def _play_live(args) -> int:
+def _socket_receiver(args) -> Receiver:
+    endpoint = parse_url(args.input)
+    if args.wire == "vreng" and endpoint.scheme != "udp":
+        raise FapError(f"{args.input}: VREng's datagrams arrive over UDP: give udp://:PORT")
+    return Receiver(endpoint, idle=args.idle, max_frames=args.frames, xface=args.wire == "xface")
+
+
+def _play_live(args, receiver) -> int:
     """Frames from the network as they arrive, each rendered at once (no resampling). A face that
     renders slower than the frames come is not allowed to fall behind: a frame that is already late
     is not rendered, the last picture is shown (or written) again in its place, and the drops are
     counted in the summary."""
-    endpoint = parse_url(args.input)
-    if args.wire == "vreng" and endpoint.scheme != "udp":
-        raise FapError(f"{args.input}: VREng's datagrams arrive over UDP: give udp://:PORT")
-    receiver = Receiver(endpoint, idle=args.idle, max_frames=args.frames, xface=args.wire == "xface")
+    # a relay's address is said without its token
+    where = receiver.address if isinstance(receiver, PerformerReceiver) else args.input
     if not args.quiet:
         print(f"fap-play: {receiver.describe()}", file=sys.stderr, flush=True)
     faces = sink = image = None
@@ -269,7 +295,7 @@ def _play_live(args) -> int:
     if not args.quiet:
         print(
             f"fap-play: {'interrupted: ' if interrupted else ''}{count(len(played), 'frame')} from"
-            f" {args.input} ({receiver.summary()}; {late} not rendered in time, the picture before shown"
+            f" {where} ({receiver.summary()}; {late} not rendered in time, the picture before shown"
             f" instead) in {time.perf_counter() - start:.1f} s",
             file=sys.stderr,
         )
