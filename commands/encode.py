@@ -134,6 +134,7 @@ def main(argv: list[str]) -> int:
         max_frames=args.max_frames,
     )
     progress = _Progress(source, quiet=args.quiet)
+    progress.endpoints = endpoints
     progress.session = session
     session.on_source_frame = progress.show
     session.on_choice = progress.say
@@ -383,6 +384,7 @@ class _Progress(Progress):
         super().__init__("fap-encode", quiet)
         self.source = source
         self.session = None
+        self.endpoints: list = []
 
     def say(self, text: str) -> None:
         """One line said once (auto's choice of tracker), between progress lines."""
@@ -408,7 +410,10 @@ class _Progress(Progress):
             return
         s = session.stats
         rate = s.frames / s.seconds_tracking if s.seconds_tracking else 0.0
-        where = args.output or (", ".join(args.to) if args.to else "standard output")
+        # str() of a relay's address leaves its token out
+        pairs = zip(args.to or [], self.endpoints, strict=True)
+        told = [str(e) if isinstance(e, RelayAddress) else u for u, e in pairs]
+        where = args.output or (", ".join(told) if told else "standard output")
         line = (
             f"fap-encode: {'interrupted: ' if interrupted else ''}{count(s.tracked, 'FAP frame')} from"
             f" {count(s.frames, 'frame')} of {self.source.name} ({s.initialising} for initialisation;"

@@ -86,7 +86,10 @@ def play_room(args, address: RelayAddress) -> int:
             for panel in panels.values():
                 if panel.dirty and panel.faces:
                     panel.image, panel.dirty = _picture(panel.faces, panel.frame), False
-            shown = {p.slot: (name, p.image) for name, p in panels.items()}
+            shown = {
+                p.slot: (name if p.image is not None else f"{name} (waiting for a face)", p.image)
+                for name, p in panels.items()
+            }
             sink.write(mosaic.compose(shown))
             written += 1
             progress.show(f"{count(written, 'picture')}, {count(len(panels), 'performer')} in the room")
@@ -118,4 +121,5 @@ def play_room(args, address: RelayAddress) -> int:
 def _face_size(args, mosaic: Mosaic) -> tuple[int, int]:
     """One face's size in a panel: --model all puts three side by side."""
     n = 3 if args.model == "all" else 1
-    return max(16, mosaic.panel[0] // n), mosaic.panel[1]
+    w, h = mosaic.face
+    return max(16, w // n), h

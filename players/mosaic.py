@@ -16,10 +16,15 @@ BAR_H = 24
 
 class Mosaic:
     def __init__(self, panel: tuple[int, int], panels: int) -> None:
-        self.panel = panel
+        self.panel = (panel[0], max(panel[1], BAR_H + 16))
         self.panels = panels
         self.columns = math.ceil(math.sqrt(panels))
         self.rows = math.ceil(panels / self.columns)
+
+    @property
+    def face(self) -> tuple[int, int]:
+        """(width, height) of the face in a panel: above its name."""
+        return self.panel[0], self.panel[1] - BAR_H
 
     @property
     def size(self) -> tuple[int, int]:
@@ -36,7 +41,8 @@ class Mosaic:
             r, c = divmod(slot, self.columns)
             cell = out[r * h : (r + 1) * h, c * w : (c + 1) * w]
             if image is not None:
-                cell[:] = image if image.shape[:2] == (h, w) else cv2.resize(image, (w, h))
+                fh = h - BAR_H
+                cell[:fh] = image if image.shape[:2] == (fh, w) else cv2.resize(image, (w, fh))
             cell[h - BAR_H :] = BAR
             cv2.putText(cell, label, (8, h - 7), cv2.FONT_HERSHEY_SIMPLEX, 0.55, LABEL, 1, cv2.LINE_AA)
         return out

@@ -93,10 +93,12 @@ class RelayPublisher:
                     await self.conn.nc.publish(subject, p)
             self._queue.task_done()
 
-    async def _finish(self) -> None:
+    async def _finish(self, packets: list[bytes]) -> None:
+        # no heartbeat after the end code: a receiver that saw the end must not meet the performer again
+        self._tasks[1].cancel()
+        self._queue.put_nowait((packets, False))
         self._queue.put_nowait((None, False))
         await asyncio.wait_for(self._queue.join(), 2.0)
-        self._tasks[1].cancel()
         await self._beat("bye")
 
     # ------------------------------------------------------------------------------ the caller's side
@@ -123,9 +125,8 @@ class RelayPublisher:
         """The end code, a goodbye, then the connection closes (bounded, whatever the relay does)."""
         if not self.conn.is_open:
             return
-        self.send(END, False)
         with contextlib.suppress(Exception):
-            self.conn.run(self._finish(), timeout=3.0)
+            self.conn.run(self._finish([self._packet(PLANES, END)]), timeout=3.0)
         self.conn.close()
 
     def __str__(self) -> str:
