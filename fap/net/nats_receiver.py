@@ -28,6 +28,7 @@ from ..words import count
 from .datagrams import DatagramDecoder
 from .nats_address import VANISHED, RelayAddress, read_presence, unpack_key
 from .nats_client import Connection
+from .wire import parse_datagram
 
 #: Seconds a joiner waits for a performer's key before it plays from the next I-plane instead.
 KEY_WAIT = 1.0
@@ -138,8 +139,6 @@ class RoomReceiver:
                 perf = self.performers[name] = _Performer(name, now)
                 events.append(Joined(name))
                 self.conn.submit(self._ask_key(name))
-            if perf.waiting_key and name in keys:
-                events += self._catch_up(perf, keys.pop(name))
             for kind, data, arrival in items:
                 if kind == "presence":
                     beat = read_presence(data)
@@ -155,7 +154,7 @@ class RoomReceiver:
                     if perf.decoder.ended:
                         events.append(self._leave(name, "ended"))
                         break
-        for name, data in keys.items():  # a key that came in without a message beside it
+        for name, data in keys.items():  # after the live ones that came with it: they merge
             perf = self.performers.get(name)
             if perf is not None and perf.waiting_key:
                 events += self._catch_up(perf, data)
@@ -170,18 +169,24 @@ class RoomReceiver:
         return [Arrived(perf.name, f, arrival) for f in perf.decoder.feed(data)]
 
     def _catch_up(self, perf: _Performer, key: bytes | None) -> list[Arrived | Left]:
-        """The key's datagrams (the last FDP, I-plane and the planes since), then the live ones that came
-        meanwhile: repeated sequence numbers are skipped, so each frame comes once and in order."""
+        """The key's datagrams (the last FDP, I-plane and the planes since) and the live ones that came
+        meanwhile, merged by sequence number: each frame comes once and in order (a receiver that was
+        there first has live ones from before the key's I-plane too)."""
         perf.waiting_key = False
-        events: list[Arrived | Left] = []
-        datagrams = unpack_key(key) if key else None
-        if datagrams:
-            perf.decoder.restart()
-            for d in datagrams:
-                events += self._frames(perf, d, time.monotonic())
-        for data, arrival in perf.pending:
-            events += self._frames(perf, data, arrival)
+        now = time.monotonic()
+        merged: dict[int, tuple[bytes, float]] = {}
+        odd: list[tuple[bytes, float]] = []  # not ours: fed last, to be counted
+        for data, arrival in [(d, now) for d in (unpack_key(key) or [] if key else [])] + perf.pending:
+            parsed = parse_datagram(data)
+            if parsed is None:
+                odd.append((data, arrival))
+            else:
+                merged[parsed[0]] = (data, arrival)  # a live copy keeps its own arrival time
         perf.pending = []
+        events: list[Arrived | Left] = []
+        perf.decoder.restart()
+        for data, arrival in [merged[seq] for seq in sorted(merged)] + odd:
+            events += self._frames(perf, data, arrival)
         if perf.decoder.ended:
             events.append(self._leave(perf.name, "ended"))
         return events
