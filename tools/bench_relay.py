@@ -76,6 +76,7 @@ def receivers_role(args) -> None:
     logs = [[] for _ in range(args.count)]
     rooms = [Timed(url, log) for log in logs]
     print("ready", flush=True)
+    cpu = time.process_time()
     ended = [set() for _ in rooms]
     deadline = time.monotonic() + args.seconds
     while time.monotonic() < deadline and not all(len(e) >= args.performers for e in ended):
@@ -84,7 +85,7 @@ def receivers_role(args) -> None:
                 if isinstance(event, Left) and event.why == "ended":
                     done.add(event.name)
         time.sleep(0.001)
-    arrays = {}
+    arrays = {"cpu": np.array([time.process_time() - cpu])}
     for k, (room, log) in enumerate(zip(rooms, logs, strict=True)):
         arrays[f"r{k}"] = np.array(log, dtype=float).reshape(-1, 4)
         arrays[f"o{k}"] = np.array([room.overflows])
@@ -173,10 +174,11 @@ def one_run(args, stalled: bool, late_joiner: bool) -> dict:
     if late:
         result["late"] = json.loads(late.communicate(timeout=30)[0])
     sent = [p.timing for p in pubs]
-    lat, handed, in_order, overflows = [], [], 0, 0
+    lat, handed, in_order, overflows, cpu = [], [], 0, 0, 0.0
     per_receiver_p99 = []
     for k in range(len(procs)):
         data = np.load(f"{folder}/p{k}.npz")
+        cpu += float(data["cpu"][0])
         for key in sorted(f for f in data.files if f.startswith("r")):
             log = data[key]
             overflows += int(data["o" + key[1:]][0])
@@ -185,6 +187,9 @@ def one_run(args, stalled: bool, late_joiner: bool) -> dict:
                 frames = log[log[:, 0] == perf, 1].astype(int)
                 ok &= np.array_equal(frames, np.arange(n))
             in_order += ok
+            if not len(log):
+                per_receiver_p99.append(np.nan)
+                continue
             send = np.array([sent[int(a)][int(f)] for a, f in log[:, :2]])
             lat.append(log[:, 2] - send)
             handed.append(log[:, 3] - send)
@@ -198,8 +203,24 @@ def one_run(args, stalled: bool, late_joiner: bool) -> dict:
         arrival_ms=[float(np.percentile(lat, q)) for q in (50, 99)] + [float(lat.max())],
         handed_ms=[float(np.percentile(handed, q)) for q in (50, 99)] + [float(handed.max())],
         per_receiver_p99=per_receiver_p99,
+        cpu_us=cpu / max(1, len(lat)) * 1e6,
+        cut_off=server_cut_off(args),
     )
     return result
+
+
+SERVER = None
+
+
+def server_cut_off(args) -> int:  # noqa: ARG001
+    """Receivers the server has cut off as slow consumers so far (a count kept per run)."""
+    global CUT
+    now = SERVER.slow_consumers
+    cut, CUT = now - CUT, now
+    return cut
+
+
+CUT = 0
 
 
 def main() -> None:
@@ -220,7 +241,9 @@ def main() -> None:
         return late_role(args)
     from fap.net.nats_server import RelayServer
 
+    global SERVER
     with RelayServer("127.0.0.1", 0) as server:
+        SERVER = server
         args.url = server.url
         rate = args.performers * args.receivers * args.fps
         print(
@@ -242,7 +265,8 @@ def main() -> None:
         before, after = results["plain"]["arrival_ms"][1], results["one receiver stalled"]["arrival_ms"][1]
         print(
             f"the stalled receiver and the others' p99: all together {before:.2f} -> {after:.2f} ms;"
-            f" per receiver, median change {np.median(b - a):+.2f} ms, largest {np.max(np.abs(b - a)):.2f} ms"
+            f" per receiver, median change {np.nanmedian(b - a):+.2f} ms,"
+            f" largest {np.nanmax(np.abs(b - a)):.2f} ms"
         )
 
 
@@ -250,10 +274,12 @@ def summary(name: str, r: dict, args) -> str:
     a, h = r["arrival_ms"], r["handed_ms"]
     line = (
         f"{name}: {r['deliveries']:,}/{r['expected']:,} delivered; {r['receivers_in_order']}/{args.receivers}"
-        f" receivers got every frame in order; {r['overflows']} backlogs dropped\n"
+        f" receivers got every frame in order; {r['overflows']} backlogs dropped;"
+        f" {r['cut_off']} receivers cut off by the server as slow consumers\n"
         f"  latency to the receiver's process p50 {a[0]:.2f} / p99 {a[1]:.2f} / max {a[2]:.2f} ms;"
         f" to its caller p50 {h[0]:.2f} / p99 {h[1]:.2f} / max {h[2]:.2f} ms\n"
-        f"  the publisher at most {r['behind_ms']:.1f} ms behind its schedule"
+        f"  the publisher at most {r['behind_ms']:.1f} ms behind its schedule; the receivers' processes"
+        f" spent {r['cpu_us']:.0f} us of CPU per delivery"
     )
     late = r.get("late")
     if late:

@@ -90,6 +90,8 @@ class RelayServer:
             start_new_session=True,
         )
         self.lines: list[str] = []
+        #: Connections the server cut off for not reading fast enough (from its log).
+        self.slow_consumers = 0
         try:
             self.host, self.port = self._wait_listening()
         except BaseException:
@@ -116,6 +118,8 @@ class RelayServer:
 
     def _drain(self) -> None:
         for line in self.process.stderr:
+            if "Slow Consumer" in line:
+                self.slow_consumers += 1
             if self.log:
                 print(f"nats-server: {line.rstrip()}", file=sys.stderr)
 
