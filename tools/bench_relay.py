@@ -78,14 +78,18 @@ def receivers_role(args) -> None:
     print("ready", flush=True)
     cpu = time.process_time()
     ended = [set() for _ in rooms]
+    vanished = [0]
     deadline = time.monotonic() + args.seconds
     while time.monotonic() < deadline and not all(len(e) >= args.performers for e in ended):
         for room, done in zip(rooms, ended, strict=True):
             for event in room.poll(0):
-                if isinstance(event, Left) and event.why == "ended":
-                    done.add(event.name)
-        time.sleep(0.001)
-    arrays = {"cpu": np.array([time.process_time() - cpu])}
+                if isinstance(event, Left):
+                    if event.why == "ended":
+                        done.add(event.name)
+                    else:
+                        vanished[0] += 1
+        time.sleep(0.005)  # each poll takes every message that came meanwhile
+    arrays = {"cpu": np.array([time.process_time() - cpu]), "vanished": np.array(vanished)}
     for k, (room, log) in enumerate(zip(rooms, logs, strict=True)):
         arrays[f"r{k}"] = np.array(log, dtype=float).reshape(-1, 4)
         arrays[f"o{k}"] = np.array([room.overflows])
@@ -174,11 +178,12 @@ def one_run(args, stalled: bool, late_joiner: bool) -> dict:
     if late:
         result["late"] = json.loads(late.communicate(timeout=30)[0])
     sent = [p.timing for p in pubs]
-    lat, handed, in_order, overflows, cpu = [], [], 0, 0, 0.0
+    lat, handed, in_order, overflows, cpu, vanished = [], [], 0, 0, 0.0, 0
     per_receiver_p99 = []
     for k in range(len(procs)):
         data = np.load(f"{folder}/p{k}.npz")
         cpu += float(data["cpu"][0])
+        vanished += int(data["vanished"][0])
         for key in sorted(f for f in data.files if f.startswith("r")):
             log = data[key]
             overflows += int(data["o" + key[1:]][0])
@@ -205,6 +210,7 @@ def one_run(args, stalled: bool, late_joiner: bool) -> dict:
         per_receiver_p99=per_receiver_p99,
         cpu_us=cpu / max(1, len(lat)) * 1e6,
         cut_off=server_cut_off(args),
+        vanished=vanished,
     )
     return result
 
@@ -275,7 +281,8 @@ def summary(name: str, r: dict, args) -> str:
     line = (
         f"{name}: {r['deliveries']:,}/{r['expected']:,} delivered; {r['receivers_in_order']}/{args.receivers}"
         f" receivers got every frame in order; {r['overflows']} backlogs dropped;"
-        f" {r['cut_off']} receivers cut off by the server as slow consumers\n"
+        f" {r['cut_off']} receivers cut off by the server as slow consumers; {r['vanished']} performers"
+        " taken for vanished\n"
         f"  latency to the receiver's process p50 {a[0]:.2f} / p99 {a[1]:.2f} / max {a[2]:.2f} ms;"
         f" to its caller p50 {h[0]:.2f} / p99 {h[1]:.2f} / max {h[2]:.2f} ms\n"
         f"  the publisher at most {r['behind_ms']:.1f} ms behind its schedule; the receivers' processes"

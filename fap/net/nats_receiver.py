@@ -105,7 +105,8 @@ class RoomReceiver:
                 box.clear()
                 self.overflows += 1
             self._seen[name] = now
-        self._wake.set()
+        if not self._wake.is_set():  # setting it takes a lock and a notify: once per wait is enough
+            self._wake.set()
 
     async def _ask_key(self, name: str) -> None:
         try:
