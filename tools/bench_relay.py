@@ -88,7 +88,7 @@ def receivers_role(args) -> None:
                         done.add(event.name)
                     else:
                         vanished[0] += 1
-        time.sleep(0.005)  # each poll takes every message that came meanwhile
+        time.sleep(0.02)  # each poll takes every message that came meanwhile
     arrays = {"cpu": np.array([time.process_time() - cpu]), "vanished": np.array(vanished)}
     for k, (room, log) in enumerate(zip(rooms, logs, strict=True)):
         arrays[f"r{k}"] = np.array(log, dtype=float).reshape(-1, 4)

@@ -27,7 +27,7 @@ from ..frame import Frame
 from ..words import count
 from .datagrams import DatagramDecoder
 from .nats_address import VANISHED, RelayAddress, read_presence, unpack_key
-from .nats_client import Connection
+from .nats_client import Connection, loop_is_current
 from .wire import parse_datagram
 
 #: Seconds a joiner waits for a performer's key before it plays from the next I-plane instead.
@@ -85,8 +85,10 @@ class RoomReceiver:
         nc, a = self.conn.nc, self.address
         # the backlog is bounded here, per performer: the client's own limits only as a last resort
         limits = {"pending_msgs_limit": 1 << 20, "pending_bytes_limit": 256 << 20}
-        await nc.subscribe(f"fap.{a.room}.{who}.frames", cb=self._on_message, **limits)
-        await nc.subscribe(f"fap.{a.room}.{who}.presence", cb=self._on_message, **limits)
+        self._subs = [
+            await nc.subscribe(f"fap.{a.room}.{who}.{what}", cb=self._on_message, **limits)
+            for what in ("frames", "presence")
+        ]
         await nc.flush()
         await nc.publish(a.hello, b"")
 
@@ -162,9 +164,14 @@ class RoomReceiver:
         for perf in list(self.performers.values()):
             if perf.waiting_key and now - perf.asked > KEY_WAIT + 0.5:
                 events += self._catch_up(perf, None)  # no answer: the live frames from the next I-plane
-            if now - seen.get(perf.name, now) > VANISHED:
+            if now - seen.get(perf.name, now) > VANISHED and self._caught_up():
                 events.append(self._leave(perf.name, "vanished"))
         return events
+
+    def _caught_up(self) -> bool:
+        """Whether everything that has come has been looked at: silence means nothing came. (A process
+        starved of CPU has heartbeats waiting unread, and must not take its own delay for vanishing.)"""
+        return loop_is_current() and all(sub.pending_msgs == 0 for sub in self._subs)
 
     def _frames(self, perf: _Performer, data: bytes, arrival: float) -> list[Arrived]:
         return [Arrived(perf.name, f, arrival) for f in perf.decoder.feed(data)]
