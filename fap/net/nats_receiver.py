@@ -174,7 +174,11 @@ class RoomReceiver:
         return loop_is_current() and all(sub.pending_msgs == 0 for sub in self._subs)
 
     def _frames(self, perf: _Performer, data: bytes, arrival: float) -> list[Arrived]:
-        return [Arrived(perf.name, f, arrival) for f in perf.decoder.feed(data)]
+        stats = perf.decoder.stats
+        stats.datagrams += 1
+        frames = perf.decoder.feed(data)
+        stats.frames += len(frames)
+        return [Arrived(perf.name, f, arrival) for f in frames]
 
     def _catch_up(self, perf: _Performer, key: bytes | None) -> list[Arrived | Left]:
         """The key's datagrams (the last FDP, I-plane and the planes since) and the live ones that came

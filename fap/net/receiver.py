@@ -12,35 +12,23 @@ import socket
 import time
 import warnings
 from collections.abc import Iterator
-from dataclasses import dataclass
 
 from ..errors import FapError, FapWarning
-from ..fba.decoder import FbaDecoder
 from ..fba.tables import PLANE_START_CODES
-from ..formats.fdp_files import read_visage_fdp
 from ..frame import Frame
 from ..words import count
+from .datagrams import DatagramDecoder, ReceiverStats
 from .others import XFACE_CONNECTION_OK, XFACE_END, VrengReader, xface_messages, xface_upload
-from .sender import RESYNC
 from .urls import Endpoint, bound_socket
-from .wire import CONFORMATION, MAX_DATAGRAM, MAX_PREAMBLE, parse_datagram
+from .wire import MAX_DATAGRAM, MAX_PREAMBLE, parse_datagram
+
+__all__ = ["Receiver", "ReceiverStats"]
 
 #: Seconds a connecting receiver keeps trying to reach a sender that is not listening yet.
 CONNECT_WAIT = 15.0
 
 #: The largest Xface task taken (a whole .fap text: 10 minutes of all 68 FAPs at 30 fps is ~10 MB).
 MAX_TASK = 64 << 20
-
-
-@dataclass
-class ReceiverStats:
-    frames: int = 0
-    datagrams: int = 0
-    dropped: int = 0  # oversized, foreign or undecodable datagrams / bytes
-    lost: int = 0  # sequence numbers that never came
-    waiting_for_intra: int = 0  # planes skipped while waiting for an I-plane
-    resyncs: int = 0
-    fault: str | None = None  # the last decoding problem, in words
 
 
 class Receiver:
@@ -61,9 +49,8 @@ class Receiver:
         self.idle = idle
         self.max_frames = max_frames
         self.stats = ReceiverStats()
-        self.conformation = None
-        self.fps = 30.0
-        self._decoder: FbaDecoder | None = None
+        # the one decoder of live planes (fap.net.datagrams), with its conformation and frame rate
+        self._live = DatagramDecoder(self.stats)
         self._vreng_reader: VrengReader | None = None
         self._sock = None
         self.ended = False
@@ -74,29 +61,22 @@ class Receiver:
             self._listener = bound_socket(endpoint, backlog=1)
         self._sock_timeout = 0.2
 
-    # --------------------------------------------------------------------------------------- decoding
+    @property
+    def conformation(self):
+        return self._live.conformation
 
-    def _fresh(self) -> None:
-        """A new decoder, primed to read a plane that starts right away; it must be an I-plane."""
-        self._decoder = FbaDecoder()
-        self._decoder.feed(RESYNC)
+    @property
+    def fps(self) -> float:
+        return self._live.fps
+
+    @fps.setter
+    def fps(self, value: float) -> None:
+        self._live.fps = value
 
     def _decode(self, data: bytes) -> list[Frame]:
-        if self._decoder is None:
-            self._fresh()
-        planes = self._decoder.feed(data)
-        self.fps = self._decoder.frame_rate
-        if self._decoder.fault is not None:
-            fault = self._decoder.fault
-            if fault.field == "is_intra":
-                self.stats.waiting_for_intra += 1  # a P-plane with nothing to predict from
-            else:
-                self.stats.dropped += 1
-                self.stats.fault = str(fault)
-            self._decoder = None
-        elif self._decoder.end is not None:
-            self.ended = True
-        return [p.frame for p in planes if p.frame is not None]
+        frames = self._live.decode(data)
+        self.ended = self.ended or self._live.ended
+        return frames
 
     # ---------------------------------------------------------------------------------------- reading
 
@@ -122,7 +102,6 @@ class Receiver:
     def _udp(self) -> Iterator[Frame]:
         sock = self._sock
         sock.settimeout(self._sock_timeout)
-        expected = None
         last = time.monotonic()
         started = False
         while not self.ended:
@@ -136,31 +115,11 @@ class Receiver:
             started = True
             last = time.monotonic()
             self.stats.datagrams += 1
-            parsed = parse_datagram(data) if len(data) <= MAX_DATAGRAM else None
-            if parsed is None:
-                if len(data) <= MAX_DATAGRAM and VrengReader.looks_like(data):
-                    yield from self._vreng(data)
-                else:
-                    self.stats.dropped += 1
+            if len(data) <= MAX_DATAGRAM and parse_datagram(data) is None and VrengReader.looks_like(data):
+                yield from self._vreng(data)
                 continue
-            seq, kind, first, payload = parsed
-            if expected is not None and seq != expected:
-                gap = (seq - expected) & 0xFFFFFFFF
-                if gap < 1 << 31:  # a later datagram: some were lost; resume at an I-plane
-                    self.stats.lost += gap
-                    self.stats.resyncs += 1
-                    self._decoder = None
-                else:  # an old or repeated one
-                    self.stats.dropped += 1
-                    continue
-            expected = (seq + 1) & 0xFFFFFFFF
-            if kind == CONFORMATION:
-                self._take_fdp(payload)
-                continue
-            frames = self._decode(payload)
-            for k, f in enumerate(frames):  # numbered by the datagram: right even after a loss
-                f.index = first + k
-                f.time = f.index / self.fps
+            frames = self._live.feed(data)  # sequence numbers, conformation, planes
+            self.ended = self.ended or self._live.ended
             yield from self._counted(frames)
 
     def _vreng(self, data: bytes) -> Iterator[Frame]:
@@ -181,12 +140,6 @@ class Receiver:
             frame.time = frame.index / self.fps
             yield from self._counted([frame])
 
-    def _take_fdp(self, payload: bytes) -> None:
-        try:
-            self.conformation = read_visage_fdp(payload.decode("utf-8"), source="the sender's FDP")
-        except (UnicodeDecodeError, FapError):
-            self.stats.dropped += 1
-
     def _tcp(self) -> Iterator[Frame]:
         if self.endpoint.listen:
             self._listener.settimeout(self.idle if self.idle is not None else None)
@@ -201,12 +154,10 @@ class Receiver:
         buffer = b""
         head_done = False
         scanning = False  # after undecodable bytes: looking for the next plane start code
-        self._decoder = FbaDecoder()
+        self._live.start()
         for data in self._received(sock):
             if not data:
-                yield from self._counted(
-                    [p.frame for p in (self._decoder.close() if self._decoder else []) if p.frame is not None]
-                )
+                yield from self._counted(self._live.close())
                 return
             if not head_done:
                 buffer += data
@@ -226,7 +177,7 @@ class Receiver:
                         return
                     if len(buffer) < newline + 1 + size:
                         continue
-                    self._take_fdp(buffer[newline + 1 : newline + 1 + size])
+                    self._live.take_fdp(buffer[newline + 1 : newline + 1 + size])
                     buffer = buffer[newline + 1 + size :]
                 data, buffer, head_done = buffer, b"", True
             if scanning:
@@ -237,9 +188,9 @@ class Receiver:
                     continue
                 at = min(found) + 4
                 data, buffer, scanning = buffer[at:], b"", False
-                self._fresh()
+                self._live.fresh()
             frames = self._decode(data)
-            if self._decoder is None:  # a fault: find the next plane and resume at an I-plane there
+            if self._live.broken:  # a fault: find the next plane and resume at an I-plane there
                 scanning = True
                 self.stats.resyncs += 1
             yield from self._counted(frames)
