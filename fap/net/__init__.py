@@ -7,6 +7,9 @@ decodable on its own once an I-plane has arrived); kind ``F`` holds the performe
 text FDP), sent with every I-plane so late joiners get it. A gap in the sequence numbers means lost
 datagrams: the receiver drops P-planes until the next I-plane.
 
+A relay (NATS, ``nats://HOST:PORT/ROOM/NAME``) carries the UDP framing, one datagram a message, for
+rooms of many performers and receivers: :mod:`fap.net.nats_address` lists its subjects.
+
 TCP framing: an optional preamble ``FDP <n>\\n`` followed by n bytes of visage text FDP, then exactly the
 bitstream a file holds (object start code, planes, end code).
 """
