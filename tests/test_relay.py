@@ -403,3 +403,59 @@ def test_fap_relay_prints_its_url_and_stops_on_ctrl_c():
             socket.create_connection(("127.0.0.1", port), timeout=2).close()
     finally:
         relay.kill()
+
+
+def test_a_receiver_that_stops_reading_is_cut_off_by_the_server_and_the_others_go_on(relay):
+    from fap.net.nats_client import Connection
+    from fap.net.nats_publisher import RelayPublisher
+    from fap.net.nats_receiver import RoomReceiver
+
+    # a stalled participant: subscribed, then never reads again (a small kernel buffer, so the
+    # server's own limit decides)
+    stalled = socket.socket()
+    stalled.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    stalled.connect((relay.host, relay.port))
+    stalled.recv(4096)  # INFO
+    stalled.sendall(
+        b'CONNECT {"verbose":false,"pedantic":false,"auth_token":"%s"}\r\n' % TOKEN.encode()
+        + b"SUB fap.cut.alice.frames 1\r\nPING\r\n"
+    )
+    assert b"PONG" in stalled.recv(4096)
+    before = relay.slow_consumers
+    frames = performance(60)
+    chunks, want = encoded(frames)
+    room = RoomReceiver(address(relay, "cut"), max_backlog=10_000)
+    pub = RelayPublisher(address(relay, "cut/alice"), None, 30.0)
+    bulk = Connection(address(relay, "cut"), "bulk")
+    events = []
+    for f, (chunk, intra) in zip(frames, chunks, strict=True):
+        pub.send(chunk, intra, f.index)
+        if f.index < 20:  # 20 MB more than the stalled one can hold: not datagrams, dropped by the others
+            bulk.run(bulk.nc.publish("fap.cut.alice.frames", b"\0" * (1 << 20)))
+        events += room.poll(0.01)
+    deadline = time.monotonic() + 10
+    while relay.slow_consumers == before and time.monotonic() < deadline:
+        events += room.poll(0.1)
+    assert relay.slow_consumers > before  # the server said so in its log, and closed it
+    stalled.settimeout(5)
+    closed = False
+    try:  # what the kernel held, then the end: the server closed the connection
+        while stalled.recv(1 << 20):
+            pass
+        closed = True
+    except ConnectionResetError:
+        closed = True
+    assert closed  # (a TimeoutError, the connection left open, fails the test)
+    deadline = time.monotonic() + 10
+    alice = room.performers.get("alice")
+    while alice is not None and alice.decoder.stats.dropped < 20 and time.monotonic() < deadline:
+        events += room.poll(0.1)
+    assert alice is not None and alice.decoder.stats.dropped >= 20  # the bulk: not ours, dropped, counted
+    pub.close()
+    events += collect(room, 5.0, lambda ev: len(frames_of(events + ev, "alice")) >= 60)
+    got = frames_of(events, "alice")
+    assert [f.index for f in got] == list(range(60))  # the others got every frame, in order
+    assert all(np.array_equal(f.values, want[f.index].values) for f in got)
+    bulk.close()
+    room.close()
+    stalled.close()
