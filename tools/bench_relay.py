@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -199,6 +200,7 @@ def one_run(args, stalled: bool, late_joiner: bool) -> dict:
             lat.append(log[:, 2] - send)
             handed.append(log[:, 3] - send)
             per_receiver_p99.append(np.percentile(lat[-1], 99) * 1e3)
+    shutil.rmtree(folder, ignore_errors=True)
     lat, handed = np.concatenate(lat) * 1e3, np.concatenate(handed) * 1e3
     result.update(
         deliveries=len(lat),
