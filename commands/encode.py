@@ -20,6 +20,8 @@ from fap.formats.livelink import weights_csv
 from fap.frame import FapSequence
 from fap.io import atomic_write, is_special, read, temporary_beside, write, write_sidecar
 from fap.net.bridges import is_bridge_url, open_bridge_sender
+from fap.net.nats_address import RelayAddress, is_relay_url, parse_relay_url
+from fap.net.nats_publisher import RelayPublisher
 from fap.net.others import VrengSender, push_to_xface
 from fap.net.sender import open_sender
 from fap.net.urls import parse_url
@@ -93,8 +95,9 @@ def main(argv: list[str]) -> int:
         action="append",
         metavar="URL",
         help="also send live: udp://HOST:PORT, tcp://HOST:PORT (connect) or tcp://:PORT (listen);"
-        " livelink://HOST:11111 (Live Link Face's datagrams) or vmc://HOST:39539 (VMC: ARKit and VRM"
-        " blendshapes, head bone); repeatable",
+        " nats://[TOKEN@]HOST:PORT/ROOM/NAME (publish on a relay, see fap-relay); livelink://HOST:11111"
+        " (Live Link Face's datagrams) or vmc://HOST:39539 (VMC: ARKit and VRM blendshapes, head bone);"
+        " repeatable",
     )
     p.add_argument(
         "--blendshapes",
@@ -102,6 +105,7 @@ def main(argv: list[str]) -> int:
         help="also write the markerless tracker's 52 ARKit blendshape scores per frame, as a Live Link Face"
         " CSV (MediaPipe has no tongueOut: written 0)",
     )
+    p.add_argument("--token", help="the relay's token, where a nats:// URL does not carry one")
     p.add_argument(
         "--wire",
         choices=("fba", "vreng", "vreng-2.0", "xface"),
@@ -124,7 +128,13 @@ def main(argv: list[str]) -> int:
 
     fmt = args.format or ("fba" if args.output is None else _format_for(args.output))
     bridges = [u for u in args.to or [] if is_bridge_url(u)]
-    endpoints = [parse_url(u) for u in args.to or [] if not is_bridge_url(u)]
+    endpoints = [
+        parse_relay_url(u, performer=True).with_token(args.token) if is_relay_url(u) else parse_url(u)
+        for u in args.to or []
+        if not is_bridge_url(u)
+    ]
+    if args.wire != "fba" and any(isinstance(e, RelayAddress) for e in endpoints):
+        raise FapError(f"a relay (nats://) carries the FBA bitstream only, not --wire {args.wire}")
     # sending live writes no stream unless -o asks for one (-o - for stdout)
     keep = args.output is not None or not (endpoints or bridges)
     to_stdout = keep and args.output in (None, "-")
@@ -161,6 +171,7 @@ def main(argv: list[str]) -> int:
         blendshapes=bool(args.blendshapes),
     )
     progress = _Progress(source, quiet=args.quiet)
+    progress.endpoints = endpoints
     progress.session = session
     session.on_source_frame = progress.show
     session.on_choice = progress.say
@@ -427,6 +438,17 @@ class _Live:
         self.endpoints, self.args, self.fps = endpoints, args, fps
         self.senders = None
         self.stream = None
+        # a relay is joined at once, so that a wrong address or token stops the session before the
+        # tracking starts; the room sees the performer (initialising) until the first frame
+        self.relays = []
+        try:
+            for e in endpoints:
+                if isinstance(e, RelayAddress):
+                    self.relays.append(RelayPublisher(e, None, fps))
+        except BaseException:
+            for r in self.relays:
+                r.close()
+            raise
 
     def send(self, frame, tracker) -> None:
         if self.senders is None:
@@ -438,7 +460,11 @@ class _Live:
                     intra_interval=self.args.intra_interval,
                     flush_each_frame=True,
                 )
-                self.senders = open_sender(self.endpoints, fdp)
+                sockets = [e for e in self.endpoints if not isinstance(e, RelayAddress)]
+                self.senders = open_sender(sockets, fdp) if sockets else []
+                for relay in self.relays:
+                    relay.set_conformation(fdp)
+                self.senders += self.relays
             elif self.args.wire.startswith("vreng"):
                 version = "2.0" if self.args.wire == "vreng-2.0" else "2.1"
                 self.senders = [VrengSender(e, self.fps, version=version) for e in self.endpoints]
@@ -460,6 +486,8 @@ class _Live:
         for e in self.endpoints:
             if self.args.wire == "xface":
                 told.append(f"the session goes to the Xface player at {e} when it ends")
+            elif isinstance(e, RelayAddress):
+                told.append(f"publishing {e.name} in room {e.room} on the relay {e.server}")
             elif e.listen:
                 told.append(f"listening on tcp://{e.bind_host}:{e.port}: receivers connect now")
             else:
@@ -467,7 +495,7 @@ class _Live:
         return "; ".join(told)
 
     def close(self, frames, session, fps: float) -> None:
-        for s in self.senders or []:
+        for s in self.senders if self.senders is not None else self.relays:
             s.close()
         if self.args.wire == "xface" and frames:
             conformation = session.tracker.conformation if session.tracker.ready else None
@@ -483,6 +511,7 @@ class _Progress(Progress):
         super().__init__("fap-encode", quiet)
         self.source = source
         self.session = None
+        self.endpoints: list = []
 
     def say(self, text: str) -> None:
         """One line said once (auto's choice of tracker), between progress lines."""
@@ -508,7 +537,10 @@ class _Progress(Progress):
             return
         s = session.stats
         rate = s.frames / s.seconds_tracking if s.seconds_tracking else 0.0
-        where = args.output or (", ".join(args.to) if args.to else "standard output")
+        # str() of a relay's address leaves its token out
+        pairs = zip(args.to or [], self.endpoints, strict=True)
+        told = [str(e) if isinstance(e, RelayAddress) else u for u, e in pairs]
+        where = args.output or (", ".join(told) if told else "standard output")
         line = (
             f"fap-encode: {'interrupted: ' if interrupted else ''}{count(s.tracked, 'FAP frame')} from"
             f" {count(s.frames, 'frame')} of {self.source.name} ({s.initialising} for initialisation;"
