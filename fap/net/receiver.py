@@ -4,13 +4,22 @@ A datagram over :data:`~fap.net.wire.MAX_DATAGRAM` bytes, a datagram that is not
 do not decode are dropped and counted; the receiver then waits for the next I-plane (a lost datagram
 costs at most the frames up to it; a late joiner starts there). Waiting is bounded: every read has a
 timeout, and ``idle`` seconds without data end the session.
+
+A session with a voice (``A`` and ``S`` datagrams, over UDP or, where the sender offered it, over TCP
+as length-prefixed datagrams) has a :class:`~fap.net.playout.Playout`: its packets go to the jitter
+buffer as they come, and each face is held until its instant on the voice's clock, so that faces and
+voice leave the receiver together. A session without one yields each face the moment it is decoded,
+as it always did.
 """
 
 from __future__ import annotations
 
+import contextlib
 import socket
+import threading
 import time
 import warnings
+from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -20,16 +29,33 @@ from ..fba.tables import PLANE_START_CODES
 from ..formats.fdp_files import read_visage_fdp
 from ..frame import Frame
 from ..words import count
+from .opus import parse_description
 from .others import XFACE_CONNECTION_OK, XFACE_END, VrengReader, xface_messages, xface_upload
+from .playout import DEPTH, Playout
 from .sender import RESYNC
 from .urls import Endpoint, bound_socket
-from .wire import CONFORMATION, MAX_DATAGRAM, MAX_PREAMBLE, parse_datagram
+from .wire import (
+    AUDIO,
+    CONFORMATION,
+    DATAGRAMS,
+    MAX_DATAGRAM,
+    MAX_PREAMBLE,
+    OFFER,
+    RECORD,
+    SOUND,
+    parse_datagram,
+    unwrap,
+)
 
 #: Seconds a connecting receiver keeps trying to reach a sender that is not listening yet.
 CONNECT_WAIT = 15.0
 
 #: The largest Xface task taken (a whole .fap text: 10 minutes of all 68 FAPs at 30 fps is ~10 MB).
 MAX_TASK = 64 << 20
+
+#: Seconds the faces of a session that announced a voice wait for its first packet before they are
+#: shown without it.
+VOICE_WAIT = 0.3
 
 
 @dataclass
@@ -41,6 +67,7 @@ class ReceiverStats:
     waiting_for_intra: int = 0  # planes skipped while waiting for an I-plane
     resyncs: int = 0
     fault: str | None = None  # the last decoding problem, in words
+    late_faces: int = 0  # faces of a session with a voice decoded after their instant (shown at once)
 
 
 class Receiver:
@@ -53,6 +80,8 @@ class Receiver:
         idle: float | None = None,
         max_frames: int | None = None,
         xface: bool = False,
+        voice: bool = True,
+        depth: float = DEPTH,
     ) -> None:
         if xface and not (endpoint.scheme == "tcp" and endpoint.listen):
             raise FapError(f"{endpoint}: an Xface player listens on TCP: give tcp://:PORT (Xface's is 50011)")
@@ -67,6 +96,16 @@ class Receiver:
         self._vreng_reader: VrengReader | None = None
         self._sock = None
         self.ended = False
+        #: The session's voice, once it has announced one or its first packet has come (None: silent).
+        self.voice: Playout | None = None
+        self._want_voice, self._depth = voice, depth
+        self._voice_refused = False  # a sound this receiver does not play (said once)
+        self._last_stamp: int | None = None
+        self._held: deque[Frame] = deque()  # faces waiting for their instant on the voice's clock
+        self._held_since: float | None = None
+        self._expected: int | None = None  # the next plane datagram's sequence number
+        if voice:  # FFmpeg's libraries take 0.3 s to load: not in the middle of the first packets
+            threading.Thread(target=_load_opus, daemon=True).start()
         if endpoint.scheme == "udp":
             self._sock = bound_socket(endpoint)
             self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
@@ -108,10 +147,55 @@ class Receiver:
                 yield from self._xface()
             else:
                 yield from self._tcp()
+            yield from self._release(drain=True)  # the faces still held, each at its instant
         finally:
             self.close()
 
+    def _full(self) -> bool:
+        return self.max_frames is not None and self.stats.frames >= self.max_frames
+
+    def _due(self, frame: Frame) -> float:
+        """The wall-clock instant a held face is shown: its time on the voice's clock, or, while the
+        first packet of an announced voice has not come, VOICE_WAIT after the first face was held."""
+        t = frame.time if frame.time is not None else frame.index / self.fps
+        due = self.voice.due(t) if self.voice is not None else None
+        return self._held_since + VOICE_WAIT if due is None else due
+
+    def _wait(self) -> float:
+        """How long a read may wait: until the next held face's instant, at most the usual timeout."""
+        if not self._held:
+            return self._sock_timeout
+        return min(self._sock_timeout, max(self._due(self._held[0]) - time.monotonic(), 0.0005))
+
+    def _release(self, drain: bool = False) -> Iterator[Frame]:
+        """The held faces whose instant has come (``drain``: all of them, each waited for), and the
+        voice played up to now where no sound card plays it."""
+        if self.voice is None:
+            return
+        now = time.monotonic()
+        self.voice.advance(now)
+        while self._held and not self._full():
+            due = self._due(self._held[0])
+            if due > now:
+                if not drain:
+                    return
+                time.sleep(due - now)
+                self.voice.advance(time.monotonic())
+            elif due < now - 0.5 / self.fps:
+                self.stats.late_faces += 1
+            self.stats.frames += 1
+            yield self._held.popleft()
+            now = time.monotonic()
+        if self._full():
+            self.ended = True
+
     def _counted(self, frames: list[Frame]) -> Iterator[Frame]:
+        if self.voice is not None:  # a session with a voice: each face at its instant
+            if frames and self._held_since is None:
+                self._held_since = time.monotonic()
+            self._held.extend(frames)
+            yield from self._release()
+            return
         for f in frames:
             self.stats.frames += 1
             yield f
@@ -122,13 +206,15 @@ class Receiver:
     def _udp(self) -> Iterator[Frame]:
         sock = self._sock
         sock.settimeout(self._sock_timeout)
-        expected = None
         last = time.monotonic()
         started = False
         while not self.ended:
+            if self._held:
+                sock.settimeout(self._wait())
             try:
                 data = sock.recv(MAX_DATAGRAM + 1)
             except TimeoutError:
+                yield from self._release()
                 # ``idle`` counts from the last datagram, once the session has begun
                 if self.idle is not None and started and time.monotonic() - last > self.idle:
                     return
@@ -143,25 +229,52 @@ class Receiver:
                 else:
                     self.stats.dropped += 1
                 continue
-            seq, kind, first, payload = parsed
-            if expected is not None and seq != expected:
-                gap = (seq - expected) & 0xFFFFFFFF
-                if gap < 1 << 31:  # a later datagram: some were lost; resume at an I-plane
-                    self.stats.lost += gap
-                    self.stats.resyncs += 1
-                    self._decoder = None
-                else:  # an old or repeated one
-                    self.stats.dropped += 1
-                    continue
-            expected = (seq + 1) & 0xFFFFFFFF
-            if kind == CONFORMATION:
-                self._take_fdp(payload)
-                continue
-            frames = self._decode(payload)
-            for k, f in enumerate(frames):  # numbered by the datagram: right even after a loss
-                f.index = first + k
-                f.time = f.index / self.fps
-            yield from self._counted(frames)
+            yield from self._datagram(parsed, last)
+            if not self._held:
+                sock.settimeout(self._sock_timeout)
+
+    def _datagram(self, parsed: tuple[int, bytes, int, bytes], now: float) -> Iterator[Frame]:
+        """One of our datagrams (over UDP, or a record over TCP), arrived at ``now``."""
+        seq, kind, first, payload = parsed
+        if kind in (AUDIO, SOUND):  # the voice: a sequence of its own
+            self._take_voice(kind, first, payload, now)
+            yield from self._release()
+            return
+        if self._expected is not None and seq != self._expected:
+            gap = (seq - self._expected) & 0xFFFFFFFF
+            if gap < 1 << 31:  # a later datagram: some were lost; resume at an I-plane
+                self.stats.lost += gap
+                self.stats.resyncs += 1
+                self._decoder = None
+            else:  # an old or repeated one
+                self.stats.dropped += 1
+                return
+        self._expected = (seq + 1) & 0xFFFFFFFF
+        if kind == CONFORMATION:
+            self._take_fdp(payload)
+            return
+        frames = self._decode(payload)
+        for k, f in enumerate(frames):  # numbered by the datagram: right even after a loss
+            f.index = first + k
+            f.time = f.index / self.fps
+        yield from self._counted(frames)
+
+    def _take_voice(self, kind: bytes, stamp: int, payload: bytes, now: float) -> None:
+        if not self._want_voice or self._voice_refused:
+            return
+        if kind == SOUND:
+            other = parse_description(payload)
+            if other is not None:
+                self._voice_refused = True
+                warnings.warn(
+                    FapWarning(f"{self.endpoint}: the session's sound is {other!r}: not played"), stacklevel=2
+                )
+                return
+        if self.voice is None:
+            self.voice = Playout(self._depth)
+        if kind == AUDIO:
+            self._last_stamp = unwrap(stamp, self._last_stamp)
+            self.voice.push(self._last_stamp, payload, now)
 
     def _vreng(self, data: bytes) -> Iterator[Frame]:
         """A VREng datagram (a header, a frame, or the end of the session)."""
@@ -200,9 +313,20 @@ class Receiver:
         sock.settimeout(self._sock_timeout)
         buffer = b""
         head_done = False
+        asked = False  # the sender offered the voice and this receiver took it up
+        records: bytearray | None = None  # the session as length-prefixed datagrams
         scanning = False  # after undecodable bytes: looking for the next plane start code
         self._decoder = FbaDecoder()
-        for data in self._received(sock):
+        for data in self._received(sock, ticks=True):
+            if data is None:  # no data for a while: the held faces whose instant has come
+                yield from self._release()
+                continue
+            if records is not None:
+                if not data:
+                    return
+                records += data
+                yield from self._records(records)
+                continue
             if not data:
                 yield from self._counted(
                     [p.frame for p in (self._decoder.close() if self._decoder else []) if p.frame is not None]
@@ -226,8 +350,22 @@ class Receiver:
                         return
                     if len(buffer) < newline + 1 + size:
                         continue
-                    self._take_fdp(buffer[newline + 1 : newline + 1 + size])
+                    fdp = buffer[newline + 1 : newline + 1 + size]
+                    self._take_fdp(fdp)
                     buffer = buffer[newline + 1 + size :]
+                    if self._want_voice and OFFER.encode() in fdp:
+                        try:
+                            sock.sendall(DATAGRAMS)
+                            asked = True
+                        except OSError:
+                            return
+                if asked:  # the answer: the session as datagrams, or (too late) the stream as before
+                    if DATAGRAMS.startswith(buffer):
+                        continue
+                    if buffer.startswith(DATAGRAMS):
+                        records, self._decoder = bytearray(buffer[len(DATAGRAMS) :]), None
+                        yield from self._records(records)
+                        continue
                 data, buffer, head_done = buffer, b"", True
             if scanning:
                 buffer += data
@@ -244,16 +382,43 @@ class Receiver:
                 self.stats.resyncs += 1
             yield from self._counted(frames)
 
-    def _received(self, sock: socket.socket) -> Iterator[bytes]:
+    def _records(self, buffer: bytearray) -> Iterator[Frame]:
+        """The whole datagrams in ``buffer`` (each after its 16-bit length), taken out of it."""
+        now = time.monotonic()
+        while len(buffer) >= RECORD.size and not self.ended:
+            (size,) = RECORD.unpack_from(buffer)
+            if size > MAX_DATAGRAM:  # the records are out of step: nothing after this can be trusted
+                self.stats.dropped += 1
+                self.stats.fault = f"a record of {size} bytes (at most {MAX_DATAGRAM})"
+                self.ended = True
+                return
+            if len(buffer) < RECORD.size + size:
+                return
+            data = bytes(buffer[RECORD.size : RECORD.size + size])
+            del buffer[: RECORD.size + size]
+            self.stats.datagrams += 1
+            parsed = parse_datagram(data)
+            if parsed is None:
+                self.stats.dropped += 1
+                continue
+            yield from self._datagram(parsed, now)
+
+    def _received(self, sock: socket.socket, ticks: bool = False) -> Iterator[bytes | None]:
         """What a TCP connection brings, as it comes, ending with b"" when the peer closes; it stops
-        quietly after ``idle`` seconds without data, on a socket error, or once the session has ended."""
+        quietly after ``idle`` seconds without data, on a socket error, or once the session has ended.
+        ``ticks``: None after a read that timed out (reads then wait at most until a held face's
+        instant)."""
         last = time.monotonic()
         while not self.ended:
+            if ticks:
+                sock.settimeout(self._wait())
             try:
                 data = sock.recv(65536)
             except TimeoutError:
                 if self.idle is not None and time.monotonic() - last > self.idle:
                     return
+                if ticks:
+                    yield None
                 continue
             except OSError:
                 return
@@ -305,10 +470,21 @@ class Receiver:
             return (
                 f"{count(s.datagrams, 'datagram')}, {s.lost} lost, {s.dropped} dropped,"
                 f" {count(s.waiting_for_intra, 'plane')} skipped waiting for an I-plane"
-            )
+            ) + self._voice_summary()
         if self.xface:
             return f"{count(s.datagrams, 'task')}, {s.dropped} not understood"
-        return f"{s.dropped} bad, {count(s.resyncs, 'resynchronisation')}"
+        line = f"{s.dropped} bad, {count(s.resyncs, 'resynchronisation')}"
+        return line + self._voice_summary()
+
+    def _voice_summary(self) -> str:
+        if self.voice is None:
+            return ""
+        late = (
+            f", {count(self.stats.late_faces, 'face')} decoded after its instant"
+            if self.stats.late_faces
+            else ""
+        )
+        return f"; {self.voice.summary()}{late}"
 
     def _xface(self) -> Iterator[Frame]:
         """As an Xface player: greet the client, then play the sessions its UPLOAD_FAP tasks carry."""
@@ -349,3 +525,10 @@ class Receiver:
         for s in (self._sock, getattr(self, "_listener", None)):
             if s is not None:
                 s.close()
+        if self.voice is not None:
+            self.voice.finish()  # what is left of the voice is played (and kept)
+
+
+def _load_opus() -> None:
+    with contextlib.suppress(ImportError):
+        import av  # noqa: F401
