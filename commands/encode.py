@@ -36,6 +36,7 @@ from .common import (
     positive,
     seconds,
 )
+from .live_voice import LiveVoice
 
 
 def main(argv: list[str]) -> int:
@@ -95,6 +96,14 @@ def main(argv: list[str]) -> int:
         help="what --to sends: the FBA bitstream (default), VREng's datagrams as its vaps server sends"
         " them (version 2.1, or 2.0 with values x 20), or an Xface UPLOAD_FAP task",
     )
+    p.add_argument(
+        "--audio",
+        action="store_true",
+        help="with --to: send the microphone's voice too (a take's own sound goes with --realtime anyway)",
+    )
+    p.add_argument(
+        "--audio-device", metavar="NAME", help="the microphone (name or number; default the system's)"
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
     args = p.parse_args(argv)
 
@@ -112,6 +121,7 @@ def main(argv: list[str]) -> int:
     source = open_source(args.source, fps=args.fps)
     if args.realtime and not source.live:
         source = Paced(source)
+    voice = LiveVoice(args, source) if endpoints and args.wire == "fba" else None
     session = Session(
         source,
         tracker=args.tracker,
@@ -131,7 +141,7 @@ def main(argv: list[str]) -> int:
     interrupted = False
     sink = _FbaSink(args, source.fps, to_stdout, live=source.live) if keep and fmt == "fba" else None
     frames = []
-    live = _Live(endpoints, args, source.fps) if endpoints else None
+    live = _Live(endpoints, args, source.fps, voice) if endpoints else None
     try:
         for frame in session:
             if live is not None:
@@ -297,10 +307,11 @@ class _FbaSink:
 class _Live:
     """The --to destinations, opened at the first tracked frame (the conformation exists by then)."""
 
-    def __init__(self, endpoints, args, fps: float) -> None:
+    def __init__(self, endpoints, args, fps: float, voice=None) -> None:
         self.endpoints, self.args, self.fps = endpoints, args, fps
         self.senders = None
         self.stream = None
+        self.voice = voice if voice is not None and voice.active else None
 
     def send(self, frame, tracker) -> None:
         if self.senders is None:
@@ -312,7 +323,9 @@ class _Live:
                     intra_interval=self.args.intra_interval,
                     flush_each_frame=True,
                 )
-                self.senders = open_sender(self.endpoints, fdp)
+                self.senders = open_sender(self.endpoints, fdp, voice=self.voice is not None)
+                if self.voice is not None:
+                    self.voice.start(self.senders)
             elif self.args.wire.startswith("vreng"):
                 version = "2.0" if self.args.wire == "vreng-2.0" else "2.1"
                 self.senders = [VrengSender(e, self.fps, version=version) for e in self.endpoints]
@@ -341,6 +354,8 @@ class _Live:
         return "; ".join(told)
 
     def close(self, frames, session, fps: float) -> None:
+        if self.voice is not None:
+            self.voice.close()  # before the senders: no packet after the end
         for s in self.senders or []:
             s.close()
         if self.args.wire == "xface" and frames:

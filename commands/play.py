@@ -237,6 +237,8 @@ def _play_live(args) -> int:
     faces = sink = image = None
     played = []
     late = 0
+    speaker = None
+    last = None  # the last frame number written (a video with sound stays on the frames' clock)
     progress = Progress("fap-play", args.quiet)
     interrupted = False
     start = time.perf_counter()
@@ -245,27 +247,40 @@ def _play_live(args) -> int:
             if faces is None:  # the first frame: the conformation has arrived with the I-plane, if sent
                 conformation = None if args.no_fdp else receiver.conformation
                 faces = _faces(args, conformation, args.size)
-                sink = open_sink(args.output, receiver.fps, (args.size[0] * len(faces), args.size[1]))
+                sound, first_sample = _live_sound(args, receiver, frame)
+                size = (args.size[0] * len(faces), args.size[1])
+                sink = open_sink(args.output, receiver.fps, size, sound=sound, start=first_sample)
                 _picture(faces, Frame())  # a face's first picture builds its scene (Waters: ~2 s): not live
                 t0, first = time.monotonic(), frame.index
+            if speaker is None and receiver.voice is not None:
+                speaker = _speaker(args, receiver.voice)
             due = t0 + (frame.index - first) / receiver.fps
+            if getattr(sink, "sound", None) is not None and image is not None and frame.index > last + 1:
+                for _ in range(frame.index - last - 1):  # frames lost: the picture before, on the clock
+                    sink.write(image)
             if image is not None and time.monotonic() > due + 1.0 / receiver.fps:
                 late += 1  # already a frame late: show the last picture again and catch up
             else:
                 image = _picture(faces, frame)
             sink.write(image)
+            last = frame.index if last is None else max(last, frame.index)
             played.append(frame)
             progress.show(f"{count(len(played), 'frame')}, {late} not rendered in time")
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        if speaker:
+            speaker.close()
         receiver.close()
         if sink is not None:
             sink.close()
         for f in faces or []:
             f.close()
     progress.clear()
-    _record(args, played, receiver.fps, receiver.conformation)
+    if args.record and played and receiver.voice is not None:
+        _record_voice(args.record, played, receiver.fps, receiver.conformation, receiver.voice.played.sound())
+    else:
+        _record(args, played, receiver.fps, receiver.conformation)
     if not args.quiet:
         print(
             f"fap-play: {'interrupted: ' if interrupted else ''}{count(len(played), 'frame')} from"
@@ -274,6 +289,53 @@ def _play_live(args) -> int:
             file=sys.stderr,
         )
     return EXIT_INTERRUPTED if interrupted else EXIT_OK
+
+
+def _live_sound(args, receiver, frame) -> tuple:
+    """A live session's voice for an .mp4 (the sound played, as it grows), and its sample shown with
+    the first frame; (None, 0) without a voice or into other outputs."""
+    if receiver.voice is None or args.output is None or Path(args.output).suffix.lower() != ".mp4":
+        return None, 0
+    sound = receiver.voice.played
+    return sound, round(frame.index / receiver.fps * sound.rate)
+
+
+def _speaker(args, voice):
+    """The voice through the sound card, or False (said once) where there is none."""
+    from fap.devices import Speaker
+
+    try:
+        speaker = Speaker(voice.pull)
+    except FapError as err:
+        if not args.quiet:
+            print(f"fap-play: the voice is not played ({err})", file=sys.stderr)
+        return False
+    voice.device = speaker
+    speaker.start()
+    if not args.quiet:
+        print(f"fap-play: the voice plays on {speaker.name}", file=sys.stderr)
+    return speaker
+
+
+def _record_voice(path: str, played: list, fps: float, conformation, sound) -> None:
+    """--record of a session with a voice: the frames played, with their own numbers (a .fap text too:
+    a gap renumbered away would move every later face against the voice), and the voice beside them
+    (NAME.wav) on their clock, sample 0 at frame number 0 (moved with the frames by a format that
+    renumbers them all the same)."""
+    from fap.audio import audio_sidecar_path, write_wav
+    from fap.io import is_special
+
+    seq = FapSequence(played, fps=fps, conformation=conformation)
+    fmt = output_format(path, None)
+    keep = {"keep_frame_numbers": True} if "keep_frame_numbers" in fmt.write_options else {}
+    write(seq, path, **keep)
+    if path == "-" or is_special(Path(path)):
+        return
+    written = read(path, sidecar=False)
+    if len(written):
+        first = played[0].time if played[0].time is not None else played[0].index / fps
+        sound = sound.shifted(written.frame_time(written.frames[0]) - first)
+    write_wav(audio_sidecar_path(path), sound)
 
 
 script = entry("fap-play", main)

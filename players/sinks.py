@@ -39,7 +39,9 @@ class SoundVideoSink:
     frame k is stamped k in 1/fps, audio sample j is stamped j in 1/rate, and after each video frame the
     sound is written up to that frame's end, so the two streams stay interleaved in the file.
 
-    ``start`` is the sound's sample shown with video frame 0 (the stream's first frame's time x rate)."""
+    ``start`` is the sound's sample shown with video frame 0 (the stream's first frame's time x rate).
+    A sound that is still growing (a live session's voice: it has ``available``, the sample after the
+    last one there) is written as far as it goes, and the rest when the video closes."""
 
     #: Samples per audio frame handed to the encoder (AAC's own frame length).
     CHUNK = 1024
@@ -81,6 +83,9 @@ class SoundVideoSink:
     def _sound_until(self, end: int) -> None:
         import av
 
+        available = getattr(self.sound, "available", None)
+        if available is not None:
+            end = min(end, available - self.start)
         while self.sent < end:
             n = min(self.CHUNK, end - self.sent)
             block = self.sound.segment(self.start + self.sent, n)
@@ -91,6 +96,7 @@ class SoundVideoSink:
             self.sent += n
 
     def close(self) -> None:
+        self._sound_until(int(self.frames * self.sound.rate / self.rate))  # a growing sound's rest
         self.container.mux(self.video.encode(None))
         self.container.mux(self.audio.encode(None))
         self.container.close()

@@ -27,6 +27,9 @@ class Source:
     name: str = ""
     live: bool = False
     count: int | None = None
+    #: For a live source, the instant (time.monotonic) it delivered frame 0: the clock a microphone
+    #: or a take's own sound is placed on beside it.
+    start: float | None = None
 
     def __iter__(self) -> Iterator[tuple[int, np.ndarray]]:
         raise NotImplementedError
@@ -78,6 +81,8 @@ class CaptureSource(Source):
             ok, frame = self.cap.read()
             if not ok:
                 return
+            if i == 0 and self.live:
+                self.start = time.monotonic()
             yield i, frame
             i += 1
 
@@ -130,7 +135,7 @@ class Paced(Source):
         self.fps, self.name, self.count, self.live = inner.fps, inner.name, inner.count, True
 
     def __iter__(self):
-        start = time.monotonic()
+        start = self.start = time.monotonic()
         for index, frame in self.inner:
             delay = start + index / self.fps - time.monotonic()
             if delay > 0:

@@ -22,6 +22,7 @@ after the wait.
 
 from __future__ import annotations
 
+import select
 import socket
 import threading
 import time
@@ -285,7 +286,12 @@ class TcpClient(_TcpSender):
             ) from None
         sock.setblocking(False)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self.clients.append(self._new(sock))
+        client = self._new(sock)
+        self.clients.append(client)
+        # the one receiver's answer to the offer, before the first frame (so that it starts there)
+        while client.mode == "offered" and client.alive:
+            select.select([sock], [], [], max(client.deadline - time.monotonic(), 0.0))
+            self._hear(client)
 
 
 def open_sender(endpoints: list[Endpoint], fdp_text: str | None = None, voice: bool = False):

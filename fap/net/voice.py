@@ -26,6 +26,7 @@ class VoiceSender:
         self.senders = senders
         self.encoder = OpusEncoder()
         self.packets = 0
+        self.end: int | None = None  # the sample after the last packet sent
         self._lock = threading.Lock()
 
     def push(self, first: int, samples: np.ndarray) -> None:
@@ -35,6 +36,7 @@ class VoiceSender:
                 for s in self.senders:
                     s.send_audio(stamp, packet)
                 self.packets += 1
+                self.end = stamp + PACKET
 
 
 class PacedSound:
