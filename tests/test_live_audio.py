@@ -77,6 +77,26 @@ def test_the_jitter_buffer_plays_late_packets_within_its_depth_and_conceals_the_
     assert v.played.available - v.played.start == 40 * PACKET  # continuous: every slot has sound
 
 
+def test_a_sound_card_gets_the_voice_on_the_clock_whatever_its_latency():
+    """``pull`` as a sound card's callback calls it (blocks of 20 ms, each with the instant its first
+    sample leaves the card): a click comes out at its instant on the clock; a card whose clock runs
+    fast is put back on it."""
+    sound = clicks([0.5], 1.0)[:, 0] + HUM * np.sin(2 * np.pi * 220 * np.arange(RATE) / RATE)
+    packets = OpusEncoder().encode(0, sound)
+    for latency, drift in [(0.011, 1.0), (0.045, 1.0), (0.011, 1.03)]:
+        v = Playout()
+        for k, (stamp, packet) in enumerate(packets):
+            v.push(stamp, packet, 10.0 + k * PACKET / RATE)
+        out, at = [], 10.0 + latency
+        while at < 10.9:
+            out.append(v.pull(PACKET, at))
+            at += PACKET / RATE * drift
+        pcm = np.concatenate(out)[:, None]
+        # the card's n-th sample leaves at 10 + latency + n / (RATE / drift)
+        heard = onsets(pcm, RATE)[0] * drift + 10.0 + latency
+        assert abs(heard - (v.anchor + 0.5)) < 0.5 * PACKET / RATE, (latency, drift, heard - v.anchor)
+
+
 def rms_windows(samples: np.ndarray, start: int, end: int) -> np.ndarray:
     x = samples[start:end, 0]
     n = len(x) // PACKET

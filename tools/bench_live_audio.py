@@ -3,11 +3,11 @@ added, and what 5 % UDP loss does to both.
 
     python tools/bench_live_audio.py [--seconds 20]
 
-One process: the sender (faces at 25 fps, each frame's jaw opening at known frames, and the voice, a
-hum with clicks at those frames' instants, paced on the same clock) in the main thread, the receiver
-(jitter buffer, faces held until their instant) in a thread that renders every face with the cartoon,
-real sockets on 127.0.0.1; for the lossy run, a UDP proxy between them drops 5 % of all datagrams
-(planes, conformations, voice). Times are ``time.monotonic()`` of the one process.
+Two processes: the sender (faces at 25 fps, the jaw opening at known frames, and the voice, a hum
+with clicks at those frames' instants, paced on the same clock), and the receiver (jitter buffer,
+faces held until their instant), which renders every face with the cartoon; real sockets on
+127.0.0.1; for the lossy run, a UDP proxy between them drops 5 % of all datagrams (planes,
+conformations, voice). Times are ``time.monotonic()``, the machine's one clock.
 
 * skew: for each face, the instant the receiver hands it to the player (and the instant its picture
   is rendered) minus the instant the voice's sample of the same moment leaves the jitter buffer
@@ -22,8 +22,10 @@ real sockets on 127.0.0.1; for the lossy run, a UDP proxy between them drops 5 %
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
 import sys
-import threading
+import tempfile
 import time
 from pathlib import Path
 
@@ -32,9 +34,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from fap.net.opus import PACKET, RATE  # noqa: E402
-from fap.net.receiver import Receiver  # noqa: E402
-from fap.net.urls import parse_url  # noqa: E402
-from players.cartoon import CartoonPlayer  # noqa: E402
 from tests.audio_sync import offsets_ms, onsets  # noqa: E402
 from tests.live_session import HUM, LossyProxy, send_session  # noqa: E402
 
@@ -42,34 +41,61 @@ FPS = 25.0
 FIRST = 50
 
 
+RECEIVER = """
+import json, sys, time
+import numpy as np
+from fap.net.receiver import Receiver
+from fap.net.urls import parse_url
+from players.cartoon import CartoonPlayer
+receiver = Receiver(parse_url(sys.argv[1]), idle=1.5)
+face = CartoonPlayer()
+face.render(__import__("fap").Frame())
+print("ready", flush=True)
+handed, rendered = {}, {}
+for frame in receiver:
+    handed[frame.index] = time.monotonic()
+    face.render(frame)
+    rendered[frame.index] = time.monotonic()
+v = receiver.voice
+sound = v.played.sound().samples[:, 0]
+np.save(sys.argv[2], sound)
+s = v.stats
+print(json.dumps({"handed": handed, "rendered": rendered, "anchor": v.anchor, "start": v.played.start,
+                  "end": v.played.available, "packets": s.packets, "played": s.played,
+                  "concealed": s.concealed, "late": s.late, "late_faces": receiver.stats.late_faces}))
+"""
+
+
 def session(scheme: str, seconds: float, loss: float, port: int) -> dict:
+    """One session; the receiver (and its cartoon) in a process of its own: time.monotonic() is the
+    machine's one clock, so its instants and the sender's compare."""
     count = round(seconds * FPS)
     events = list(range(FIRST + 12, FIRST + count - 5, 25))
-    url = f"{scheme}://:{port}"
-    receiver = Receiver(parse_url(url), idle=1.5)
-    face = CartoonPlayer()
-    handed, rendered = {}, {}
-
-    def play() -> None:
-        for frame in receiver:
-            handed[frame.index] = time.monotonic()
-            face.render(frame)
-            rendered[frame.index] = time.monotonic()
-
-    thread = threading.Thread(target=play)
-    thread.start()
-    time.sleep(0.3)
-    proxy = LossyProxy(port, loss) if loss else None
-    target = f"{scheme}://127.0.0.1:{proxy.port if proxy else port}"
-    sent = send_session([target], FPS, FIRST, count, events, intra_interval=1.0)
-    thread.join(30)
-    if proxy:
-        proxy.close()
-    v = receiver.voice
-    skew = np.array([handed[n] - (v.anchor + n / FPS) for n in handed]) * 1000
-    skew_rendered = np.array([rendered[n] - (v.anchor + n / FPS) for n in rendered]) * 1000
-    sound = v.played.sound().samples
-    lo, hi = v.played.start + PACKET, v.played.available - PACKET
+    root = Path(__file__).resolve().parent.parent
+    with tempfile.TemporaryDirectory() as tmp:
+        pcm = Path(tmp) / "voice.npy"
+        child = subprocess.Popen(
+            [sys.executable, "-c", RECEIVER, f"{scheme}://:{port}", str(pcm)],
+            stdout=subprocess.PIPE,
+            cwd=root,
+            text=True,
+        )
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(0.2)
+        proxy = LossyProxy(port, loss) if loss else None
+        target = f"{scheme}://127.0.0.1:{proxy.port if proxy else port}"
+        sent = send_session([target], FPS, FIRST, count, events, intra_interval=1.0)
+        out, _ = child.communicate(timeout=60)
+        if proxy:
+            proxy.close()
+        got = json.loads(out.strip().splitlines()[-1])
+        sound = np.load(pcm)[:, None]
+    anchor = got["anchor"]
+    handed = {int(n): t for n, t in got["handed"].items()}
+    rendered = {int(n): t for n, t in got["rendered"].items()}
+    skew = np.array([handed[n] - (anchor + n / FPS) for n in handed]) * 1000
+    skew_rendered = np.array([rendered[n] - (anchor + n / FPS) for n in rendered]) * 1000
+    lo, hi = got["start"] + PACKET, got["end"] - PACKET
     x = sound[lo:hi, 0]
     windows = np.sqrt((x[: len(x) // PACKET * PACKET].reshape(-1, PACKET) ** 2).mean(axis=1))
     heard = onsets(sound, RATE)
@@ -79,12 +105,12 @@ def session(scheme: str, seconds: float, loss: float, port: int) -> dict:
         "sent": count,
         "skew": skew,
         "skew_rendered": skew_rendered,
-        "latency_ms": (v.anchor - sent["start"]) * 1000,
-        "stats": v.stats,
+        "latency_ms": (anchor - sent["start"]) * 1000,
+        "stats": got,
         "dropped": proxy.dropped if proxy else {},
         "quietest": float(windows.min()) / (HUM / np.sqrt(2)),
         "clicks_ms": offsets_ms(want, heard) if len(heard) else np.zeros(0),
-        "late_faces": receiver.stats.late_faces,
+        "late_faces": got["late_faces"],
     }
 
 
@@ -96,12 +122,13 @@ def report(name: str, r: dict) -> None:
         )
 
     s = r["stats"]
-    print(f"{name}: {r['frames']}/{r['sent']} faces, {s.packets} voice packets")
+    print(f"{name}: {r['frames']}/{r['sent']} faces, {s['packets']} voice packets")
     print(f"  skew, face handed to the player - its sound:   {pct(r['skew'])}")
     print(f"  skew, face rendered (cartoon) - its sound:     {pct(r['skew_rendered'])}")
     print(f"  audio latency added (sender's sample -> out of the jitter buffer): {r['latency_ms']:.1f} ms")
     print(
-        f"  voice: {s.played} x 20 ms played, {s.concealed} concealed, {s.late} packets after their instant;"
+        f"  voice: {s['played']} x 20 ms played, {s['concealed']} concealed, {s['late']} packets after their"
+        " instant;"
         f" quietest 20 ms at {100 * r['quietest']:.0f} % of the hum's level;"
         f" faces decoded after their instant: {r['late_faces']}"
     )

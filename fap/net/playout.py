@@ -1,7 +1,8 @@
 """A live session's voice at the receiving end: a jitter buffer, Opus's concealment, one clock for the
 voice and the faces, and the sound played kept for ``--record`` and ``-o out.mp4``.
 
-The clock: the first packet to arrive is played :data:`DEPTH` after its arrival, and everything else
+The clock: the first packet to arrive is played :data:`DEPTH` after its arrival (the fastest of the first
+second's packets, in the end), and everything else
 follows from the counts: the sample numbered s plays at ``anchor + s / 48000`` and the face numbered n
 is shown at ``anchor + n / fps`` (sample 0 and frame 0 are one instant on the sender's clock). So a
 packet may arrive up to DEPTH later than the first one did, relative to its place in the sound, and
@@ -28,6 +29,10 @@ from .opus import PACKET, RATE, OpusDecoder
 #: still be played (a packet and a half of 20 ms). Audio latency added: 20 ms of packet, Opus's 2.5 ms
 #: of look-ahead, this depth, and the transport.
 DEPTH = 0.030
+#: Packets over which the clock is refined: a packet of the session's first second that comes faster
+#: than the first one did (which may have waited behind the receiver's own start, loading the decoder or
+#: building a face) moves the clock earlier, to the path's true delay; after that it holds.
+REFINE = 50
 
 
 @dataclass
@@ -117,6 +122,8 @@ class Playout:
             if self.anchor is None:
                 self.anchor = now + self.depth - stamp / RATE
                 self._first = self._next = stamp
+            elif self.stats.packets <= REFINE:
+                self.anchor = min(self.anchor, now + self.depth - stamp / RATE)
             slot = self._first + round((stamp - self._first) / PACKET) * PACKET  # on the 20 ms grid
             if now > self.anchor + slot / RATE:
                 self.stats.late += 1
@@ -166,17 +173,20 @@ class Playout:
         with self._lock:
             if self.anchor is None:
                 return np.zeros(count, np.float32)
-            if self._out_at is None:
-                self._out_at = round((at - self.anchor) * RATE)
+            # on the clock: placed there first, placed again if the card has drifted half a packet
+            # from it (or the clock moved): a jump, never a slow slide out of sync
+            target = round((at - self.anchor) * RATE)
+            if self._out_at is None or abs(target - self._out_at) > PACKET // 2:
+                self._out_at, self._out = target, np.zeros(0, np.float32)
             out = np.zeros(count, np.float32)
             filled = 0
             while filled < count:
-                if self._out_at < self._next:  # before the voice's first sample: silence
-                    n = min(count - filled, self._next - self._out_at)
-                    filled += n
-                    self._out_at += n
-                    continue
                 if not len(self._out):
+                    if self._out_at < self._next:  # before the voice's first sample: silence
+                        n = min(count - filled, self._next - self._out_at)
+                        filled += n
+                        self._out_at += n
+                        continue
                     if self._out_at >= self._next + PACKET:  # behind the card's clock: skip a slot
                         self._packets.pop(self._next, None)
                         self._next += PACKET
