@@ -84,7 +84,10 @@ def session(scheme: str, seconds: float, loss: float, port: int) -> dict:
         time.sleep(0.2)
         proxy = LossyProxy(port, loss) if loss else None
         target = f"{scheme}://127.0.0.1:{proxy.port if proxy else port}"
-        sent = send_session([target], FPS, FIRST, count, events, intra_interval=1.0)
+        left = {}
+        sent = send_session(
+            [target], FPS, FIRST, count, events, intra_interval=1.0, on_frame=left.__setitem__
+        )
         out, _ = child.communicate(timeout=60)
         if proxy:
             proxy.close()
@@ -100,7 +103,9 @@ def session(scheme: str, seconds: float, loss: float, port: int) -> dict:
     windows = np.sqrt((x[: len(x) // PACKET * PACKET].reshape(-1, PACKET) ** 2).mean(axis=1))
     heard = onsets(sound, RATE)
     want = np.array([n / FPS for n in events if n / FPS * RATE > lo])
+    sender_late = np.array([left[n] - (sent["start"] + n / FPS) for n in left]) * 1000
     return {
+        "sender_late": sender_late,
         "frames": len(handed),
         "sent": count,
         "skew": skew,
@@ -125,6 +130,7 @@ def report(name: str, r: dict) -> None:
     print(f"{name}: {r['frames']}/{r['sent']} faces, {s['packets']} voice packets")
     print(f"  skew, face handed to the player - its sound:   {pct(r['skew'])}")
     print(f"  skew, face rendered (cartoon) - its sound:     {pct(r['skew_rendered'])}")
+    print(f"  the sender's faces, after their instant:     {pct(r['sender_late'])}")
     print(f"  audio latency added (sender's sample -> out of the jitter buffer): {r['latency_ms']:.1f} ms")
     print(
         f"  voice: {s['played']} x 20 ms played, {s['concealed']} concealed, {s['late']} packets after their"
@@ -145,11 +151,16 @@ def report(name: str, r: dict) -> None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seconds", type=float, default=20.0, help="seconds per session (default 20)")
+    p.add_argument("--only", nargs="+", choices=("udp", "loss", "tcp"), help="some of the sessions")
     args = p.parse_args()
     print(f"{args.seconds:g} s per session at {FPS:g} fps; jitter buffer depth 30 ms")
-    report("UDP", session("udp", args.seconds, 0.0, 47411))
-    report("UDP, 5 % of datagrams dropped", session("udp", args.seconds, 0.05, 47412))
-    report("TCP (datagrams)", session("tcp", args.seconds, 0.0, 47413))
+    runs = {
+        "udp": lambda: report("UDP", session("udp", args.seconds, 0.0, 47411)),
+        "loss": lambda: report("UDP, 5 % of datagrams dropped", session("udp", args.seconds, 0.05, 47412)),
+        "tcp": lambda: report("TCP (datagrams)", session("tcp", args.seconds, 0.0, 47413)),
+    }
+    for name in args.only or list(runs):
+        runs[name]()
 
 
 if __name__ == "__main__":
