@@ -109,6 +109,8 @@ def main(argv: list[str]) -> int:
 
     fmt = args.format or ("fba" if args.output is None else _format_for(args.output))
     endpoints = [parse_url(u) for u in args.to or []]
+    if args.audio and (not endpoints or args.wire != "fba"):
+        p.error("--audio sends the microphone live, beside the FBA stream: give --to URL (and --wire fba)")
     # sending live writes no stream unless -o asks for one (-o - for stdout)
     keep = args.output is not None or not endpoints
     to_stdout = keep and args.output in (None, "-")

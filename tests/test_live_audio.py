@@ -288,7 +288,11 @@ def test_a_new_receiver_of_a_session_without_voice_holds_no_face(tmp_path):
     )
     t.join(10)
     assert receiver.voice is None and len(arrived) == 40
-    assert max(arrived[n] - sent[n] for n in arrived) < 0.02  # decoded on arrival, never held
+    # decoded on arrival: a face held for a voice would leave at least 50 ms after it was sent (20 ms
+    # of packet, 2.5 of look-ahead, the 30 ms buffer); the median, so that a stall of this loaded
+    # machine does not decide
+    assert np.median([arrived[n] - sent[n] for n in arrived]) < 0.025
+    assert receiver.stats.late_faces == 0 and not receiver._held
 
 
 # ------------------------------------------------------------------------------------- commands
@@ -335,3 +339,5 @@ def test_encode_without_a_microphone_says_so_in_one_line():
     assert len(lines) == 1 and lines[0].startswith("fap-encode: error: no microphone"), lines
     r = run("fap-encode", "synthetic:neutral", "--audio", "--to", f"udp://127.0.0.1:{port}")
     assert r.returncode == 1 and b"--audio captures a microphone beside a live source" in r.stderr
+    r = run("fap-encode", "synthetic:neutral", "--realtime", "--audio", "-o", "-")
+    assert r.returncode == 2 and b"--audio sends the microphone live" in r.stderr
