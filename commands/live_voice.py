@@ -1,13 +1,16 @@
-"""fap-encode's voice for ``--to``: the take's own sound played out beside its frames (``--realtime``), or
-the microphone (``--audio``), sent as Opus packets on the frames' clock (fap.net.voice)."""
+"""A live session's voice in the commands: fap-encode's for ``--to`` (the take's own sound played out
+beside its frames with ``--realtime``, or the microphone with ``--audio``, sent as Opus packets on the
+frames' clock: fap.net.voice), and fap-play's (the sound card, the .mp4, the sidecar of --record)."""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
-from fap.audio import read_audio
+from fap.audio import audio_sidecar_path, read_audio, write_wav
 from fap.errors import FapError
+from fap.frame import FapSequence
+from fap.io import is_special, output_format, read, write
 from fap.net.opus import PACKET, RATE
 from fap.net.voice import PacedSound, VoiceSender
 
@@ -81,3 +84,47 @@ class LiveVoice:
             self.paced.stop()
         if self.mic is not None:
             self.mic.close()
+
+
+def live_sound(args, receiver, frame) -> tuple:
+    """A live session's voice for an .mp4 (the sound played, as it grows), and its sample shown with
+    the first frame; (None, 0) without a voice or into other outputs."""
+    if receiver.voice is None or args.output is None or Path(args.output).suffix.lower() != ".mp4":
+        return None, 0
+    sound = receiver.voice.played
+    return sound, round(frame.index / receiver.fps * sound.rate)
+
+
+def open_speaker(args, voice):
+    """The voice through the sound card, or False (said once) where there is none."""
+    from fap.devices import Speaker
+
+    try:
+        speaker = Speaker(voice.pull)
+    except FapError as err:
+        if not args.quiet:
+            print(f"fap-play: the voice is not played ({err})", file=sys.stderr)
+        return False
+    voice.device = speaker
+    speaker.start()
+    if not args.quiet:
+        print(f"fap-play: the voice plays on {speaker.name}", file=sys.stderr)
+    return speaker
+
+
+def record_voice(path: str, played: list, fps: float, conformation, sound) -> None:
+    """--record of a session with a voice: the frames played, with their own numbers (a .fap text too:
+    a gap renumbered away would move every later face against the voice), and the voice beside them
+    (NAME.wav) on their clock, sample 0 at frame number 0 (moved with the frames by a format that
+    renumbers them all the same)."""
+    seq = FapSequence(played, fps=fps, conformation=conformation)
+    fmt = output_format(path, None)
+    keep = {"keep_frame_numbers": True} if "keep_frame_numbers" in fmt.write_options else {}
+    write(seq, path, **keep)
+    if path == "-" or is_special(Path(path)):
+        return
+    written = read(path, sidecar=False)
+    if len(written):
+        first = played[0].time if played[0].time is not None else played[0].index / fps
+        sound = sound.shifted(written.frame_time(written.frames[0]) - first)
+    write_wav(audio_sidecar_path(path), sound)

@@ -36,6 +36,7 @@ from .common import (
     parser,
     positive,
 )
+from .live_voice import live_sound, open_speaker, record_voice
 
 
 def main(argv: list[str]) -> int:
@@ -247,13 +248,13 @@ def _play_live(args) -> int:
             if faces is None:  # the first frame: the conformation has arrived with the I-plane, if sent
                 conformation = None if args.no_fdp else receiver.conformation
                 faces = _faces(args, conformation, args.size)
-                sound, first_sample = _live_sound(args, receiver, frame)
+                sound, first_sample = live_sound(args, receiver, frame)
                 size = (args.size[0] * len(faces), args.size[1])
                 sink = open_sink(args.output, receiver.fps, size, sound=sound, start=first_sample)
                 _picture(faces, Frame())  # a face's first picture builds its scene (Waters: ~2 s): not live
                 t0, first = time.monotonic(), frame.index
             if speaker is None and receiver.voice is not None:
-                speaker = _speaker(args, receiver.voice)
+                speaker = open_speaker(args, receiver.voice)
             due = t0 + (frame.index - first) / receiver.fps
             if getattr(sink, "sound", None) is not None and image is not None and frame.index > last + 1:
                 for _ in range(frame.index - last - 1):  # frames lost: the picture before, on the clock
@@ -278,7 +279,7 @@ def _play_live(args) -> int:
             f.close()
     progress.clear()
     if args.record and played and receiver.voice is not None:
-        _record_voice(args.record, played, receiver.fps, receiver.conformation, receiver.voice.played.sound())
+        record_voice(args.record, played, receiver.fps, receiver.conformation, receiver.voice.played.sound())
     else:
         _record(args, played, receiver.fps, receiver.conformation)
     if not args.quiet:
@@ -289,53 +290,6 @@ def _play_live(args) -> int:
             file=sys.stderr,
         )
     return EXIT_INTERRUPTED if interrupted else EXIT_OK
-
-
-def _live_sound(args, receiver, frame) -> tuple:
-    """A live session's voice for an .mp4 (the sound played, as it grows), and its sample shown with
-    the first frame; (None, 0) without a voice or into other outputs."""
-    if receiver.voice is None or args.output is None or Path(args.output).suffix.lower() != ".mp4":
-        return None, 0
-    sound = receiver.voice.played
-    return sound, round(frame.index / receiver.fps * sound.rate)
-
-
-def _speaker(args, voice):
-    """The voice through the sound card, or False (said once) where there is none."""
-    from fap.devices import Speaker
-
-    try:
-        speaker = Speaker(voice.pull)
-    except FapError as err:
-        if not args.quiet:
-            print(f"fap-play: the voice is not played ({err})", file=sys.stderr)
-        return False
-    voice.device = speaker
-    speaker.start()
-    if not args.quiet:
-        print(f"fap-play: the voice plays on {speaker.name}", file=sys.stderr)
-    return speaker
-
-
-def _record_voice(path: str, played: list, fps: float, conformation, sound) -> None:
-    """--record of a session with a voice: the frames played, with their own numbers (a .fap text too:
-    a gap renumbered away would move every later face against the voice), and the voice beside them
-    (NAME.wav) on their clock, sample 0 at frame number 0 (moved with the frames by a format that
-    renumbers them all the same)."""
-    from fap.audio import audio_sidecar_path, write_wav
-    from fap.io import is_special
-
-    seq = FapSequence(played, fps=fps, conformation=conformation)
-    fmt = output_format(path, None)
-    keep = {"keep_frame_numbers": True} if "keep_frame_numbers" in fmt.write_options else {}
-    write(seq, path, **keep)
-    if path == "-" or is_special(Path(path)):
-        return
-    written = read(path, sidecar=False)
-    if len(written):
-        first = played[0].time if played[0].time is not None else played[0].index / fps
-        sound = sound.shifted(written.frame_time(written.frames[0]) - first)
-    write_wav(audio_sidecar_path(path), sound)
 
 
 script = entry("fap-play", main)
