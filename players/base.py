@@ -1,9 +1,10 @@
 """What every player shares: built from a conformation, turns a FAP frame into an RGB image.
 
-Every frame reaches a face through :meth:`Player.render`, which turns FAPs 1 and 2 (viseme, expression)
-into low-level FAPs (:func:`fap.high_level.low_level`) once, for all three faces; the faces draw
-low-level FAPs only (:meth:`Player.draw`). The geometry helpers that take a frame (``points`` here, the
-Waters face's ``deform``) accept one with FAPs 1 and 2 as well.
+Every frame reaches a face through :meth:`Player.render`, which makes it the frame a face shows
+(:func:`fap.limits.shown`) once, for all three faces: FAPs 1 and 2 (viseme, expression) turned into
+low-level FAPs, then every FAP saturated within a real face's reach (the lids and lips stop where they
+meet). The faces draw such frames only (:meth:`Player.draw`). The geometry helpers that take a frame
+(``points`` here, the Waters face's ``deform``) accept any frame and do the same.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 
 from fap.conformation import Conformation
 from fap.frame import Frame
-from fap.high_level import low_level
+from fap.limits import shown, soft_limit
 from fap.pose import rotation
 
 from .deform import displacements, head_rotation
@@ -26,6 +27,8 @@ class Player(ABC):
     ``draw(frame)`` for frames of low-level FAPs."""
 
     name = ""
+    #: how far (radians) the face can turn out of the picture's plane (pitch, yaw); None: as far as asked
+    turn_reach: float | None = None
 
     def __init__(self, conformation: Conformation | None = None, size: tuple[int, int] = (640, 480)) -> None:
         self.conformation = complete(conformation)
@@ -41,12 +44,13 @@ class Player(ABC):
         self.scale = 0.85 * size[1] / ((top - chin) * 1.25)
         self.centre = np.array([size[0] / 2, size[1] / 2])
         self.mid_y = (top + chin) / 2 + 0.1 * (top - chin)
+        self.profile_depth = float((p["3.7"][2] + p["3.12"][2]) / 2)  # the outer eye corners' depth
         self.pivot = p.get("7.1", np.array([0.0, chin + 0.5, p["2.1"][2] - 7.6]))
 
     def points(self, frame: Frame, pose: bool = True) -> np.ndarray:
         """Every feature point (rows in ``ids`` order), moved by the frame (model units)."""
         pts = self.neutral.copy()
-        for k, d in displacements(low_level(frame), self.fapu).items():
+        for k, d in displacements(shown(frame), self.fapu).items():
             i = self.index.get(k)
             if i is not None:
                 pts[i] += d
@@ -55,10 +59,26 @@ class Player(ABC):
         return pts
 
     def posed(self, pts: np.ndarray, frame: Frame) -> np.ndarray:
-        pitch, yaw, roll = head_rotation(frame)
+        """Points turned with the head, as a flat face draws them: a point behind the cheeks (an ear, a
+        jaw angle, the hair line's sides) turns as the cheeks' profile in front of it does, since that
+        profile is what the picture shows at the face's edge (turned at its own depth, it would bite
+        into the outline or bulge out of it)."""
+        pitch, yaw, roll = self.head_rotation(frame)
+        if pitch or yaw:
+            pts = pts.copy()
+            pts[:, 2] = np.maximum(pts[:, 2], self.profile_depth)
         if pitch or yaw or roll:
             pts = (pts - self.pivot) @ rotation(pitch, yaw, roll).T + self.pivot
         return pts
+
+    def head_rotation(self, frame: Frame) -> tuple[float, float, float]:
+        """(pitch, yaw, roll) in radians, the turns out of the picture's plane within what this face can
+        show (``turn_reach``; a flat face drawn turned further breaks): saturated as FAPs are, by a knee."""
+        pitch, yaw, roll = head_rotation(frame)
+        if self.turn_reach is not None and (pitch or yaw):
+            reach = np.full(2, self.turn_reach)
+            pitch, yaw = (float(a) for a in soft_limit(np.array([pitch, yaw]), -reach, reach))
+        return pitch, yaw, roll
 
     def to_pixels(self, pts: np.ndarray) -> np.ndarray:
         x = self.centre[0] + self.scale * pts[..., 0]
@@ -67,11 +87,11 @@ class Player(ABC):
 
     def render(self, frame: Frame) -> np.ndarray:
         """The face showing the frame: its visemes and expressions included."""
-        return self.draw(low_level(frame))
+        return self.draw(shown(frame))
 
     @abstractmethod
     def draw(self, frame: Frame) -> np.ndarray:
-        """The face showing a frame of low-level FAPs (FAPs 1 and 2 already turned into them)."""
+        """The face showing a frame as :func:`fap.limits.shown` makes it (low-level, within reach)."""
 
     def close(self) -> None:  # noqa: B027 - most players hold nothing
         """Free what the player holds (a render window)."""

@@ -23,14 +23,23 @@ from fap.conformation import Conformation
 from fap.errors import FapError
 from fap.fapu import AU
 from fap.frame import Frame
-from fap.high_level import low_level
+from fap.limits import shown
 from fap.pose import rotation
 
 from .base import Player
 from .deform import displacements, head_rotation
 from .face import default_points
-from .mesh import EYE_AXES, EYEBALL_RADIUS, FaceMesh, build_face, lid_patch, mouth_inside
-from .muscles import face_muscles, solve_contractions
+from .mesh import (
+    EYEBALL_RADIUS,
+    INNER_CORNER,
+    LID,
+    MOUTH_Y,
+    FaceMesh,
+    Part,
+    build_face,
+    lid_patch,
+)
+from .muscles import face_muscles, fold_free_limit, solve_contractions
 
 MOUTH_POINTS = (
     "8.1",
@@ -56,11 +65,17 @@ CHEEK_POINTS = ("5.3", "5.4")
 GROUPS = (("mouth", MOUTH_POINTS), ("brows", BROW_POINTS), ("eyes", CHEEK_POINTS))
 JAW_JOINT = np.array([0.0, -1.5, -1.5])  # the axis through both jaw joints runs along x through here
 BACKGROUND = (40, 60, 80)
+LID_POINTS = {"l": ("3.1", "3.3"), "r": ("3.2", "3.4")}  # upper, lower lid edge
 
 
 def _smooth(t: np.ndarray) -> np.ndarray:
     t = np.clip(t, 0, 1)
     return t * t * (3 - 2 * t)
+
+
+def _inside_share(points: np.ndarray) -> np.ndarray:
+    """How much of the jaw's rotation each point of the mouth's inside follows (its lower part)."""
+    return _smooth((-3.6 - points[:, 1]) / 0.8)
 
 
 class WatersPlayer(Player):
@@ -76,8 +91,8 @@ class WatersPlayer(Player):
                 continue
             c = m.eyes[side]["centre"]
             front = c[2] + EYEBALL_RADIUS
-            fp[top] = np.array([c[0], c[1] + EYE_AXES[1], front])
-            fp[bottom] = np.array([c[0], c[1] - EYE_AXES[1], front])
+            fp[top] = np.array([c[0], c[1] + m.eyes[side]["opening"], front])
+            fp[bottom] = np.array([c[0], c[1] - m.eyes[side]["opening"], front])
             fp[pupil] = np.array([c[0], c[1], front])
         fp["7.1"] = np.array([0.0, -7.0, 1.0])
         # The face is its own: the FAPU come from the mesh's feature points (a stream's FDP does not
@@ -96,6 +111,21 @@ class WatersPlayer(Player):
                     tie.append((v, p - m.points[v]))
                 self._ties[mu.name] = tie
         self.jaw_weight = self._jaw_weights()
+        f = m.faces
+        self._normals = np.cross(m.points[f[:, 1]] - m.points[f[:, 0]], m.points[f[:, 2]] - m.points[f[:, 0]])
+        area = np.linalg.norm(self._normals, axis=1)
+        self._solid = area > 0.05 * np.median(area)
+        # How far each muscle contracts: 90 % of the contraction that would first turn a triangle of the
+        # neutral mesh over (a real muscle stops short of folding its skin).
+        self._upper = {
+            group: np.array(
+                [
+                    0.9 * fold_free_limit(mu.field(m.points, *self._ends(mu, m.points)), m.points, m.faces)
+                    for mu in muscles
+                ]
+            )
+            for group, muscles in self.muscles.items()
+        }
         self._rows = {name: np.array([m.feature[k] for k in pts]) for name, pts in GROUPS}
         self._scene = None
         # the mouth's inside: its points and how much each follows the jaw (made with the scene)
@@ -111,21 +141,34 @@ class WatersPlayer(Player):
         m = self.mesh
         x, y = np.abs(m.points[:, 0]), m.points[:, 1]
         below = _smooth((-3.4 - y) / 0.6)  # 0 above the mouth, 1 from the lip line down
+        # The upper lip stays with the skull: above the lip line, nothing between the mouth corners follows
+        # the jaw (its rows would otherwise sink past the lip line and fold).
+        upper = y > MOUTH_Y
+        below[upper] *= _smooth((x[upper] - INNER_CORNER) / 0.6)
         below[m.lower_lip] = 1.0
         below[m.upper_lip] = 0.0
         across = 1 - _smooth((x - 2.6) / 3.6)  # fading across the cheeks from the mouth corners
         low = _smooth((-5.2 - y) / 2.0)  # the jaw line itself moves with the jaw
         w = below * np.maximum(across, low)
-        w[m.feature["2.1"]] = 1.0  # the chin goes with the jaw, whatever the mesh
+        # The corners stay half way, as the players' face model has it, and the skin beside them eases
+        # toward that (a corner held among neighbours that follow the jaw fully would be folded over).
         corners = [m.feature[k] for k in ("2.4", "2.5", "8.3", "8.4")]
-        w[corners] = 0.5  # the corners stay half way, as the players' face model has it
+        near = np.min([np.hypot(*(m.points[:, :2] - m.points[c, :2]).T) for c in corners], axis=0)
+        ease = _smooth(near / 1.2)
+        free = x > INNER_CORNER + 1e-6  # beside the mouth only: between the corners the lips rule
+        free[m.lower_lip] = free[m.upper_lip] = False
+        w[free] = 0.5 + (w[free] - 0.5) * ease[free]
+        # and above the lip line no more than the corner's half, less with height
+        w[upper] = np.minimum(w[upper], 0.5 * (1 - _smooth((y[upper] - MOUTH_Y) / 0.8)))
+        w[corners] = 0.5
+        w[m.feature["2.1"]] = 1.0  # the chin goes with the jaw, whatever the mesh
         return w
 
     # ------------------------------------------------------------------------------ deformation
 
     def jaw_angle(self, frame: Frame) -> float:
         """The rotation (radians) that lowers 2.1 by exactly open_jaw x MNS0 / 1024."""
-        frame = low_level(frame)  # a viseme's jaw too
+        frame = shown(frame)  # a viseme's jaw too
         if not frame.mask[2] or not frame.values[2]:
             return 0.0
         drop = self.fapu.to_model("open_jaw", frame.values[2])
@@ -142,7 +185,7 @@ class WatersPlayer(Player):
 
     def deform(self, frame: Frame) -> np.ndarray:
         """The face mesh's vertices for a frame (head pose not applied)."""
-        frame = low_level(frame)  # visemes and expressions as low-level FAPs (the same frame if none)
+        frame = shown(frame)  # visemes and expressions as low-level FAPs (the same frame if none)
         angle = self.jaw_angle(frame)
         self._jaw_now = bool(angle)
         pts = self._rotate_jaw(self.mesh.points, angle)
@@ -168,19 +211,41 @@ class WatersPlayer(Player):
                 )
                 if not (group == "mouth" and self._jaw_now):  # the brows, or a closed jaw: fixed
                     self._jacobians[group] = jac
-            c = solve_contractions(jac, residual)
+            c = solve_contractions(jac, residual, self._upper[group])
             for mu, e, k in zip(muscles, ends, c, strict=True):
                 if k > 1e-9:
                     total += k * mu.field(base, *e)
                     self.contractions[mu.name] = float(k)
+        if not total.any():
+            return base
+        # Each muscle alone stops short of folding the skin; together they still may (two lip muscles
+        # pulling one fold of lip). Then all give way by the same factor, the largest that folds nothing
+        # the jaw had not (the saturation of a real face, not a crease).
+        if (self.folded(base + total) & ~self.folded(base)).any():
+            lo, hi = 0.0, 1.0
+            for _ in range(8):
+                mid = (lo + hi) / 2
+                lo, hi = (
+                    (lo, mid) if (self.folded(base + mid * total) & ~self.folded(base)).any() else (mid, hi)
+                )
+            total *= lo
+            self.contractions = {k: v * lo for k, v in self.contractions.items()}
         return base + total
+
+    def folded(self, points: np.ndarray) -> np.ndarray:
+        """Which triangles of the face are turned over (more than a right angle) against the neutral
+        mesh. Slivers on the outline (under 5 % of the median area, seen edge-on) are not counted: their
+        normals are numerical noise."""
+        f = self.mesh.faces
+        n = np.cross(points[f[:, 1]] - points[f[:, 0]], points[f[:, 2]] - points[f[:, 0]])
+        return ((n * self._normals).sum(1) <= 0) & self._solid
 
     def _ends(self, mu, pts: np.ndarray) -> list[np.ndarray]:
         return [pts[v] + off for v, off in self._ties[mu.name]]
 
     def eyelids(self, frame: Frame) -> dict[str, float]:
         """Heights of the lid edges: 3.1 / 3.2 (upper), 3.3 / 3.4 (lower), moved by FAPs 19-22."""
-        d = displacements(low_level(frame), self.fapu)
+        d = displacements(shown(frame), self.fapu)
         return {k: float(self.fp[k][1] + (d[k][1] if k in d else 0.0)) for k in ("3.1", "3.2", "3.3", "3.4")}
 
     # ------------------------------------------------------------------------------ rendering
@@ -219,13 +284,11 @@ class WatersPlayer(Player):
             _, ball = add(eye["points"], eye["faces"], eye["colours"], specular=0.3)
             lids = []
             for upper in (True, False):
-                edge = eye["centre"][1] + (EYE_AXES[1] if upper else -EYE_AXES[1])
+                edge = eye["centre"][1] + (eye["opening"] if upper else -eye["opening"])
                 lp, lf = lid_patch(eye["centre"], edge, upper)
-                lids.append(add(lp, lf, np.tile(np.array([215, 175, 150], np.uint8), (len(lp), 1)))[0])
+                lids.append(add(lp, lf, np.tile(LID, (len(lp), 1)).astype(np.uint8))[0])
             eyes[side] = (ball, lids, lf)
-        ip, if_, ic = mouth_inside()
-        if not m.generated:
-            ip, if_, ic = ip[:0], if_[:0], ic[:0]
+        ip, if_, ic = m.cavity if m.cavity is not None else (np.zeros((0, 3)), np.zeros((0, 3), int), None)
         inside = add(ip, if_, ic, smooth=False)[0] if len(if_) else None
         cam = pl.camera
         cam.position = (0.0, 0.3, 80.0)
@@ -234,7 +297,7 @@ class WatersPlayer(Player):
         cam.view_angle = 15.5
         pl.render()
         self._inside_points = ip
-        self._inside_weight = _smooth((-3.6 - ip[:, 1]) / 0.8)
+        self._inside_weight = _inside_share(ip)
         self._scene = {
             "plotter": pl,
             "face": face,
@@ -244,6 +307,47 @@ class WatersPlayer(Player):
             "pixels": vtkUnsignedCharArray(),
             "to_numpy": vtk_to_numpy,
         }
+
+    def head_matrix(self, frame: Frame) -> np.ndarray:
+        """The head pose (FAPs 48-50) as a 4x4 matrix about the pivot (identity when not turned)."""
+        head = np.eye(4)
+        pitch, yaw, roll = head_rotation(frame)
+        if pitch or yaw or roll:
+            r = rotation(pitch, yaw, roll)
+            head[:3, :3] = r
+            head[:3, 3] = self.pivot - r @ self.pivot
+        return head
+
+    def eye_matrix(self, frame: Frame, side: str) -> np.ndarray:
+        """An eyeball's turn (FAPs 23-26) about its own centre, in the head's frame."""
+        v, mk = frame.values, frame.mask
+        yaw_i, pitch_i = (22, 24) if side == "l" else (23, 25)
+        r = rotation(v[pitch_i] * AU if mk[pitch_i] else 0.0, v[yaw_i] * AU if mk[yaw_i] else 0.0, 0.0)
+        centre = self.mesh.eyes[side]["centre"]
+        spin = np.eye(4)
+        spin[:3, :3] = r
+        spin[:3, 3] = centre - r @ centre
+        return spin
+
+    def parts(self, frame: Frame) -> list[Part]:
+        """The whole head's geometry for a frame, part by part, in the head's frame (apply
+        :meth:`head_matrix` for the pose): what is drawn, for meshes written out."""
+        frame = shown(frame)
+        m = self.mesh
+        out = [Part("face", self.deform(frame), m.faces, m.colours)]
+        if m.cavity is not None:
+            ip, if_, ic = m.cavity
+            moved = _rotate_about(ip, JAW_JOINT, _inside_share(ip) * self.jaw_angle(frame))
+            out.append(Part("mouth", moved, if_, ic))
+        lids = self.eyelids(frame)
+        for side, eye in m.eyes.items():
+            spin = self.eye_matrix(frame, side)
+            out.append(Part(f"eye_{side}", eye["points"], eye["faces"], eye["colours"], spin))
+            for key, upper in zip(LID_POINTS[side], (True, False), strict=True):
+                lp, lf = lid_patch(eye["centre"], lids[key], upper)
+                name = f"lid_{side}_{'upper' if upper else 'lower'}"
+                out.append(Part(name, lp, lf, np.tile(LID, (len(lp), 1)).astype(np.uint8)))
+        return out
 
     def draw(self, frame: Frame) -> np.ndarray:
         if self._scene is None:
@@ -255,23 +359,13 @@ class WatersPlayer(Player):
         if sc["inside"] is not None and (angle or self._inside_moved):
             _update(sc["inside"], _rotate_about(self._inside_points, JAW_JOINT, self._inside_weight * angle))
             self._inside_moved = bool(angle)
-        head = np.eye(4)
-        pitch, yaw, roll = head_rotation(frame)
-        if pitch or yaw or roll:
-            r = rotation(pitch, yaw, roll)
-            head[:3, :3] = r
-            head[:3, 3] = self.pivot - r @ self.pivot
+        head = self.head_matrix(frame)
         lids = self.eyelids(frame)
-        v, mk = frame.values, frame.mask
         for side, (ball, (upper, lower), lid_faces) in sc["eyes"].items():
             eye = self.mesh.eyes[side]
-            yaw_i, pitch_i = (22, 24) if side == "l" else (23, 25)
-            r = rotation(v[pitch_i] * AU if mk[pitch_i] else 0.0, v[yaw_i] * AU if mk[yaw_i] else 0.0, 0.0)
-            spin = np.eye(4)
-            spin[:3, :3] = r
-            spin[:3, 3] = eye["centre"] - r @ eye["centre"]
+            spin = self.eye_matrix(frame, side)
             ball.user_matrix = head @ spin  # an eyeball turns about its centre
-            top, bottom = ("3.1", "3.3") if side == "l" else ("3.2", "3.4")
+            top, bottom = LID_POINTS[side]
             for lid, key, is_upper in ((upper, top, True), (lower, bottom, False)):
                 if self._lid_at.get(key) != lids[key]:  # rebuilt only when the lid moves
                     self._lid_at[key] = lids[key]
