@@ -40,6 +40,11 @@ EVENTS = [62, 87, 112, 137, 162]
 
 
 def test_opus_packets_land_where_their_stamps_say_and_a_loss_is_concealed():
+    import av
+
+    # the wheel's FFmpeg has libopus both ways (the voice uses nothing else)
+    assert "libopus" in av.codecs_available
+    assert av.Codec("libopus", "w").name == av.Codec("libopus", "r").name == "libopus"
     tone = clicks([0.5], 1.0)[:, 0] + HUM * np.sin(2 * np.pi * 220 * np.arange(RATE) / RATE)
     enc = OpusEncoder()
     packets = enc.encode(96000, tone[:30000]) + enc.encode(96000 + 30000, tone[30000:])
@@ -147,9 +152,21 @@ def check_recording(tmp_path: Path, played_events: set[int], voice_end: int) -> 
     seen = changes(times, diffs)
     first_frame = seq.frames[0].index
     shown = np.array(sorted(n - first_frame for n in played_events)) / FPS
+    # frames lost hold the picture before: an opening just before a gap closes after it
+    numbers = [f.index for f in seq]
+    closings = [
+        (b - first_frame) / FPS
+        for a, b in zip(numbers, numbers[1:], strict=False)
+        if b > a + 1 and a in played_events
+    ]
+    expected = np.array(sorted([*shown, *closings]))
     # each opening in its frame's place on the video's clock (a face decoded too late to render is
     # shown as the picture before it, so an opening may be missing, never moved)
-    assert len(seen) >= len(shown) - 1 and all(np.abs(shown - t).min() < 1e-3 for t in seen), (seen, shown)
+    assert len(seen) >= len(shown) - 1 and all(np.abs(expected - t).min() < 1e-3 for t in seen), (
+        seen,
+        expected,
+    )
+    seen = np.array([t for t in seen if np.abs(shown - t).min() < 1e-3])
     mp4_clicks = onsets(mp4_sound, rate)
     near = mp4_clicks[np.abs(mp4_clicks[:, None] - seen[None, :]).min(axis=1) < 0.2]
     mp4 = offsets_ms(seen, near)
