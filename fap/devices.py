@@ -78,8 +78,8 @@ class Microphone:
         self._stream.start()
 
     def close(self) -> None:
-        self._stream.stop()
-        self._stream.close()
+        self._stream.stop(ignore_errors=True)
+        self._stream.close(ignore_errors=True)
 
 
 class Speaker:
@@ -111,5 +111,5 @@ class Speaker:
         self._stream.start()
 
     def close(self) -> None:
-        self._stream.stop()
-        self._stream.close()
+        self._stream.stop(ignore_errors=True)
+        self._stream.close(ignore_errors=True)

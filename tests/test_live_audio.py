@@ -186,7 +186,8 @@ def test_a_live_session_over_udp_keeps_its_voice_in_sync(tmp_path, loss):
     if proxy:
         proxy.close()
     assert receiver.returncode == 0, err
-    assert b"the voice is not played (" in err  # no sound card here: one line, and it goes on
+    # no sound card (here): one line, and it goes on; with one, it says where the voice plays
+    assert b"the voice is not played (" in err or b"the voice plays on " in err
     seq = fap.read(tmp_path / "s.fap")
     played = {f.index for f in seq if f.get("open_jaw")}
     sidecar, mp4 = check_recording(tmp_path, played, sent["voice_end"])
@@ -349,6 +350,15 @@ def test_encode_sends_a_takes_own_sound_with_realtime(tmp_path):
 
 
 def test_encode_without_a_microphone_says_so_in_one_line():
+    from fap.devices import Microphone
+    from fap.errors import FapError
+
+    try:
+        Microphone(lambda instant, samples: None).close()
+    except FapError:
+        pass
+    else:
+        pytest.skip("this machine has a microphone")
     port = free_port()
     r = run("fap-encode", "synthetic:neutral", "--realtime", "--audio", "--to", f"udp://127.0.0.1:{port}")
     assert r.returncode == 1
