@@ -220,6 +220,38 @@ def test_a_live_session_over_tcp_keeps_its_voice_in_sync(tmp_path):
     assert b" 0 of 20 ms concealed" in err
 
 
+def test_receivers_that_connect_to_a_listening_sender_get_the_voice(tmp_path):
+    """``--to tcp://:PORT``: the offer goes as each receiver connects; one that takes it up joins at
+    the next I-plane with the voice, the frames with the sender's numbers, the clicks on them."""
+    from fap.net.receiver import Receiver
+    from fap.net.urls import parse_url
+
+    port = free_port(socket.SOCK_STREAM)
+    results = []
+
+    def receive():
+        time.sleep(0.5)  # the sender listens first
+        r = Receiver(parse_url(f"tcp://127.0.0.1:{port}"), idle=2.0)
+        frames = list(r)
+        results.append((r, frames))
+
+    threads = [threading.Thread(target=receive) for _ in range(2)]
+    for t in threads:
+        t.start()
+    send_session([f"tcp://:{port}"], FPS, FIRST, COUNT, EVENTS)
+    for t in threads:
+        t.join(20)
+    assert len(results) == 2
+    for r, frames in results:
+        numbers = [f.index for f in frames]
+        assert numbers == list(range(numbers[0], FIRST + COUNT)) and numbers[0] < FIRST + 2 * FPS
+        v = r.voice
+        assert v is not None and v.stats.concealed == 0 and v.stats.packets > 100
+        heard = onsets(v.played.sound().samples, RATE)
+        want = np.array([n / FPS for n in EVENTS if n > numbers[0] + 2])
+        assert len(heard) >= len(want) and np.abs(offsets_ms(want, heard)).max() <= LIMIT_MS
+
+
 # ------------------------------------------------------------------------------- older receivers
 
 
