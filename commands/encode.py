@@ -43,6 +43,7 @@ from .common import (
     positive,
     seconds,
 )
+from .live_voice import LiveVoice
 
 
 def main(argv: list[str]) -> int:
@@ -121,6 +122,14 @@ def main(argv: list[str]) -> int:
         " with the voice's loudness",
     )
     p.add_argument("--transcript-file", metavar="FILE", help="the transcript read from a text file")
+    p.add_argument(
+        "--audio",
+        action="store_true",
+        help="with --to: send the microphone's voice too (a take's own sound goes with --realtime anyway)",
+    )
+    p.add_argument(
+        "--audio-device", metavar="NAME", help="the microphone (name or number; default the system's)"
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
     args = p.parse_args(argv)
     if args.transcript is not None and args.transcript_file is not None:
@@ -135,6 +144,8 @@ def main(argv: list[str]) -> int:
     ]
     if args.wire != "fba" and any(isinstance(e, RelayAddress) for e in endpoints):
         raise FapError(f"a relay (nats://) carries the FBA bitstream only, not --wire {args.wire}")
+    if args.audio and (not endpoints or args.wire != "fba"):
+        p.error("--audio sends the microphone live, beside the FBA stream: give --to URL (and --wire fba)")
     # sending live writes no stream unless -o asks for one (-o - for stdout)
     keep = args.output is not None or not (endpoints or bridges)
     to_stdout = keep and args.output in (None, "-")
@@ -157,6 +168,7 @@ def main(argv: list[str]) -> int:
     source = open_source(args.source, fps=args.fps)
     if args.realtime and not source.live:
         source = Paced(source)
+    voice = LiveVoice(args, source) if endpoints and args.wire == "fba" else None
     session = Session(
         source,
         tracker=args.tracker,
@@ -178,7 +190,7 @@ def main(argv: list[str]) -> int:
     interrupted = False
     sink = _FbaSink(args, source.fps, to_stdout, live=source.live) if keep and fmt == "fba" else None
     frames = []
-    live = _Live(endpoints, args, source.fps) if endpoints else None
+    live = _Live(endpoints, args, source.fps, voice) if endpoints else None
     senders = [open_bridge_sender(u, source.fps) for u in bridges]
     for b in senders:
         if not args.quiet:
@@ -434,7 +446,7 @@ class _FbaSink:
 class _Live:
     """The --to destinations, opened at the first tracked frame (the conformation exists by then)."""
 
-    def __init__(self, endpoints, args, fps: float) -> None:
+    def __init__(self, endpoints, args, fps: float, voice=None) -> None:
         self.endpoints, self.args, self.fps = endpoints, args, fps
         self.senders = None
         self.stream = None
@@ -449,6 +461,7 @@ class _Live:
             for r in self.relays:
                 r.close()
             raise
+        self.voice = voice if voice is not None and voice.active else None
 
     def send(self, frame, tracker) -> None:
         if self.senders is None:
@@ -461,7 +474,9 @@ class _Live:
                     flush_each_frame=True,
                 )
                 sockets = [e for e in self.endpoints if not isinstance(e, RelayAddress)]
-                self.senders = open_sender(sockets, fdp) if sockets else []
+                self.senders = open_sender(sockets, fdp, voice=self.voice is not None) if sockets else []
+                if self.voice is not None:  # beside the planes over UDP and TCP; not on a relay
+                    self.voice.start(self.senders)
                 for relay in self.relays:
                     relay.set_conformation(fdp)
                 self.senders += self.relays
@@ -495,6 +510,8 @@ class _Live:
         return "; ".join(told)
 
     def close(self, frames, session, fps: float) -> None:
+        if self.voice is not None:
+            self.voice.close()  # before the senders: no packet after the end
         for s in self.senders if self.senders is not None else self.relays:
             s.close()
         if self.args.wire == "xface" and frames:

@@ -43,6 +43,7 @@ from .common import (
     parser,
     positive,
 )
+from .live_voice import live_sound, open_speaker, record_voice
 
 
 def main(argv: list[str]) -> int:
@@ -320,6 +321,8 @@ def _play_live(args, receiver) -> int:
     faces = sink = image = None
     played = []
     late = 0
+    speaker = None
+    last = None  # the last frame number written (a video with sound stays on the frames' clock)
     progress = Progress("fap-play", args.quiet)
     interrupted = False
     start = time.perf_counter()
@@ -331,32 +334,45 @@ def _play_live(args, receiver) -> int:
                 if is_mesh_target(args.output):
                     sink = open_mesh_sink(args.output, receiver.fps, faces[0])
                 else:
-                    sink = open_sink(args.output, receiver.fps, (args.size[0] * len(faces), args.size[1]))
+                    sound, first_sample = live_sound(args, receiver, frame)
+                    size = (args.size[0] * len(faces), args.size[1])
+                    sink = open_sink(args.output, receiver.fps, size, sound=sound, start=first_sample)
                     _picture(faces, Frame())  # the first picture builds the scene (Waters: ~2 s): not live
                 t0, first = time.monotonic(), frame.index
+            if speaker is None and receiver.voice is not None:
+                speaker = open_speaker(args, receiver.voice)
             due = t0 + (frame.index - first) / receiver.fps
             if is_mesh_target(args.output):  # every frame's geometry is kept: nothing to catch up
                 sink.write(frame, (frame.index - first) / receiver.fps)
                 played.append(frame)
                 progress.show(count(len(played), "frame"))
                 continue
+            if getattr(sink, "sound", None) is not None and image is not None and frame.index > last + 1:
+                for _ in range(frame.index - last - 1):  # frames lost: the picture before, on the clock
+                    sink.write(image)
             if image is not None and time.monotonic() > due + 1.0 / receiver.fps:
                 late += 1  # already a frame late: show the last picture again and catch up
             else:
                 image = _picture(faces, frame)
             sink.write(image)
+            last = frame.index if last is None else max(last, frame.index)
             played.append(frame)
             progress.show(f"{count(len(played), 'frame')}, {late} not rendered in time")
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        if speaker:
+            speaker.close()
         receiver.close()
         if sink is not None:
             sink.close()
         for f in faces or []:
             f.close()
     progress.clear()
-    _record(args, played, receiver.fps, receiver.conformation)
+    if args.record and played and receiver.voice is not None:
+        record_voice(args.record, played, receiver.fps, receiver.conformation, receiver.voice.played.sound())
+    else:
+        _record(args, played, receiver.fps, receiver.conformation)
     if not args.quiet:
         print(
             f"fap-play: {'interrupted: ' if interrupted else ''}{count(len(played), 'frame')} from"

@@ -29,6 +29,9 @@ class Source:
     count: int | None = None
     #: Sound of its own on the frames' clock (the actor's voice), or None (a file's is read from the file).
     sound = None
+    #: For a live source, the instant (time.monotonic) it delivered frame 0: the clock a microphone
+    #: or a take's own sound is placed on beside it.
+    start: float | None = None
 
     def __iter__(self) -> Iterator[tuple[int, np.ndarray]]:
         raise NotImplementedError
@@ -86,6 +89,8 @@ class CaptureSource(Source):
             ok, frame = self.cap.read()
             if not ok:
                 return
+            if i == 0 and self.live:
+                self.start = time.monotonic()
             yield i, frame
             i += 1
 
@@ -142,7 +147,7 @@ class Paced(Source):
         return self.inner.sound
 
     def __iter__(self):
-        start = time.monotonic()
+        start = self.start = time.monotonic()
         for index, frame in self.inner:
             delay = start + index / self.fps - time.monotonic()
             if delay > 0:

@@ -27,6 +27,7 @@ class ReceiverStats:
     waiting_for_intra: int = 0  # planes skipped while waiting for an I-plane
     resyncs: int = 0
     fault: str | None = None  # the last decoding problem, in words
+    late_faces: int = 0  # faces of a session with a voice decoded after their instant (shown at once)
 
 
 class LiveDecoder:

@@ -1,0 +1,130 @@
+"""A live session's voice in the commands: fap-encode's for ``--to`` (the take's own sound played out
+beside its frames with ``--realtime``, or the microphone with ``--audio``, sent as Opus packets on the
+frames' clock: fap.net.voice), and fap-play's (the sound card, the .mp4, the sidecar of --record)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from fap.audio import audio_sidecar_path, read_audio, write_wav
+from fap.errors import FapError
+from fap.frame import FapSequence
+from fap.io import is_special, output_format, read, write
+from fap.net.opus import PACKET, RATE
+from fap.net.voice import PacedSound, VoiceSender
+
+
+def _device(text: str | None) -> str | int | None:
+    return int(text) if text is not None and text.isdigit() else text
+
+
+def _has_sound(path: Path) -> bool:
+    import av
+
+    try:
+        with av.open(str(path)) as container:
+            return bool(container.streams.audio)
+    except (av.FFmpegError, OSError):
+        return False
+
+
+class LiveVoice:
+    """Opened before the session starts (a missing microphone fails at once), started with the senders
+    at the first tracked frame, closed before them."""
+
+    def __init__(self, args, source) -> None:
+        self.sound = self.mic = self.voice = self.paced = None
+        self.source = source
+        self._next: int | None = None  # the microphone's next sample index
+        if args.audio:
+            if not source.live:
+                raise FapError("--audio captures a microphone beside a live source: webcam[:N] or --realtime")
+            from fap.devices import Microphone
+
+            self.mic = Microphone(self._block, _device(args.audio_device))
+            return
+        path = Path(source.name)
+        if not args.to or args.wire != "fba" or not path.is_file() or not _has_sound(path):
+            return
+        if not source.live:
+            if not args.quiet:
+                print(
+                    f"fap-encode: {path}'s sound goes live only with --realtime (frames at their own pace)",
+                    file=sys.stderr,
+                )
+            return
+        self.sound = read_audio(path)
+
+    @property
+    def active(self) -> bool:
+        return self.sound is not None or self.mic is not None
+
+    def start(self, senders: list) -> None:
+        self.voice = VoiceSender(senders)
+        if self.sound is not None:
+            self.paced = PacedSound(self.sound, self.voice, self.source.start)
+            self.paced.begin()
+        if self.mic is not None:
+            self.mic.start()
+
+    def _block(self, instant: float, samples) -> None:
+        """A microphone block: placed on the frames' clock by its instant the first time (and after a
+        dropout of more than a packet), then by counting, so the packets follow on without a gap."""
+        if self.voice is None or self.source.start is None:
+            return
+        at = round((instant - self.source.start) * RATE)
+        if self._next is None or abs(at - self._next) > PACKET:
+            self._next = at
+        self.voice.push(self._next, samples)
+        self._next += len(samples)
+
+    def close(self) -> None:
+        if self.paced is not None:
+            self.paced.stop()
+        if self.mic is not None:
+            self.mic.close()
+
+
+def live_sound(args, receiver, frame) -> tuple:
+    """A live session's voice for an .mp4 (the sound played, as it grows), and its sample shown with
+    the first frame; (None, 0) without a voice or into other outputs."""
+    if receiver.voice is None or args.output is None or Path(args.output).suffix.lower() != ".mp4":
+        return None, 0
+    sound = receiver.voice.played
+    return sound, round(frame.index / receiver.fps * sound.rate)
+
+
+def open_speaker(args, voice):
+    """The voice through the sound card, or False (said once) where there is none."""
+    from fap.devices import Speaker
+
+    try:
+        speaker = Speaker(voice.pull)
+    except FapError as err:
+        if not args.quiet:
+            print(f"fap-play: the voice is not played ({err})", file=sys.stderr)
+        return False
+    voice.device = speaker
+    speaker.start()
+    if not args.quiet:
+        print(f"fap-play: the voice plays on {speaker.name}", file=sys.stderr)
+    return speaker
+
+
+def record_voice(path: str, played: list, fps: float, conformation, sound) -> None:
+    """--record of a session with a voice: the frames played, with their own numbers (a .fap text too:
+    a gap renumbered away would move every later face against the voice), and the voice beside them
+    (NAME.wav) on their clock, sample 0 at frame number 0 (moved with the frames by a format that
+    renumbers them all the same)."""
+    seq = FapSequence(played, fps=fps, conformation=conformation)
+    fmt = output_format(path, None)
+    keep = {"keep_frame_numbers": True} if "keep_frame_numbers" in fmt.write_options else {}
+    write(seq, path, **keep)
+    if path == "-" or is_special(Path(path)):
+        return
+    written = read(path, sidecar=False)
+    if len(written):
+        first = played[0].time if played[0].time is not None else played[0].index / fps
+        sound = sound.shifted(written.frame_time(written.frames[0]) - first)
+    write_wav(audio_sidecar_path(path), sound)
