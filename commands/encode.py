@@ -554,9 +554,12 @@ class _Progress(Progress):
             return
         s = session.stats
         rate = s.frames / s.seconds_tracking if s.seconds_tracking else 0.0
-        # str() of a relay's address leaves its token out
-        pairs = zip(args.to or [], self.endpoints, strict=True)
-        told = [str(e) if isinstance(e, RelayAddress) else u for u, e in pairs]
+        # str() of a relay's address leaves its token out; the bridges (livelink://, vmc://) are not endpoints
+        ends = iter(self.endpoints)
+        told = []
+        for u in args.to or []:
+            e = None if is_bridge_url(u) else next(ends)
+            told.append(str(e) if isinstance(e, RelayAddress) else u)
         where = args.output or (", ".join(told) if told else "standard output")
         line = (
             f"fap-encode: {'interrupted: ' if interrupted else ''}{count(s.tracked, 'FAP frame')} from"

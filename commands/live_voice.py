@@ -89,9 +89,10 @@ class LiveVoice:
 def live_sound(args, receiver, frame) -> tuple:
     """A live session's voice for an .mp4 (the sound played, as it grows), and its sample shown with
     the first frame; (None, 0) without a voice or into other outputs."""
-    if receiver.voice is None or args.output is None or Path(args.output).suffix.lower() != ".mp4":
+    voice = getattr(receiver, "voice", None)  # a relay's or a bridge's receiver has none
+    if voice is None or args.output is None or Path(args.output).suffix.lower() != ".mp4":
         return None, 0
-    sound = receiver.voice.played
+    sound = voice.played
     return sound, round(frame.index / receiver.fps * sound.rate)
 
 
