@@ -26,16 +26,22 @@ class Evaluation:
     overall: float
     pose_rms: tuple[float, float, float]  # pitch, yaw, roll, degrees
     max_rotation: float  # the largest head rotation of the compared frames, degrees
+    max_pose_error: float  # the largest error of a reported pitch, yaw or roll, degrees
     wrong_markers: int  # found markers more than 3 px from the truth (a swap would show here)
     lost_frames: int
     reacquire: list[int] = field(default_factory=list)  # frames to find every marker again after hiding
     seconds: float = 0.0  # tracker time for the frames after initialisation
     tracked: int = 0
+    focal: float = 0.0  # the focal length the tracker used (estimated or given), pixels
 
 
-def evaluate(name: str, method: str = "3d", the_actor: SyntheticActor | None = None) -> Evaluation:
+def evaluate(
+    name: str, method: str = "3d", the_actor: SyntheticActor | None = None, **options
+) -> Evaluation:
+    """Track a performance (``the_actor``, else the default actor performing ``name``) and compare
+    every frame with its truth; ``options`` go to the :class:`Tracker` (``focal``, ``on_note``...)."""
     a = the_actor or actor(f"synthetic:{name}")
-    tracker = Tracker(fps=a.fps, method=method)
+    tracker = Tracker(fps=a.fps, method=method, **options)
     errors, pose_errors, rotations = [], [], []
     wrong = 0
     hidden_until = -10
@@ -69,7 +75,7 @@ def evaluate(name: str, method: str = "3d", the_actor: SyntheticActor | None = N
         rotations.append(max(abs(p.pitch), abs(p.yaw), abs(p.roll)))
     e = np.array(errors)
     rms = np.sqrt((e**2).mean(0))
-    return Evaluation(
+    evaluation = Evaluation(
         name,
         method,
         len(e),
@@ -77,12 +83,15 @@ def evaluate(name: str, method: str = "3d", the_actor: SyntheticActor | None = N
         float(np.sqrt((e**2).mean())),
         tuple(np.sqrt((np.array(pose_errors) ** 2).mean(0)).round(3).tolist()),
         float(max(rotations)),
+        float(np.abs(pose_errors).max()),
         wrong,
         tracker.lost_frames,
         reacquire,
         seconds,
         tracked,
     )
+    evaluation.focal = float(tracker.k[0, 0])
+    return evaluation
 
 
 def evaluate_video(name: str, suffix: str = ".mp4", method: str = "3d") -> tuple[float, float]:

@@ -8,6 +8,7 @@ clusters is found; a cluster is taken when a sample falls on it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -39,6 +40,22 @@ class Acceptance:
     max_area: float = 2000
     max_aspect: float = 3.0
     min_fill: float = 0.35
+
+    @classmethod
+    def for_markers(cls, area: float | None) -> Acceptance:
+        """The acceptance for markers of a measured typical ``area`` (pixels; None: not measured yet,
+        anything of a pixel or more). Every bound follows the markers' own size, which follows the
+        face's size in the image: a fifth to six times the area, and, the smaller they are, the less
+        their shape says (a 3-pixel marker is an L or a row of three), so the looser the shape bounds."""
+        if area is None:
+            return cls(min_area=1, max_area=float("inf"), max_aspect=6.0, min_fill=0.2)
+        small = 1.0 / math.sqrt(max(area, 1.0))  # 1 for a one-pixel marker, 0.2 for a 25-pixel one
+        return cls(
+            min_area=max(1.0, 0.2 * area),
+            max_area=6.0 * area + 4.0,
+            max_aspect=3.0 + 3.0 * small,
+            min_fill=0.35 * (1.0 - small) + 0.2 * small,
+        )
 
     def ok(self, blobs: np.ndarray) -> np.ndarray:
         """Flags for blob rows (x, y, area, width, height)."""

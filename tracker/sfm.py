@@ -9,6 +9,8 @@ pose (x left, y up, z forward), at the template's scale (cm).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
@@ -92,3 +94,165 @@ def _mean_rotation(rs: list[np.ndarray]) -> np.ndarray:
 
 def _align_translation(points: np.ndarray, template: np.ndarray) -> np.ndarray:
     return points - points.mean(0) + template.mean(0)
+
+
+# ------------------------------------------------------------------ bundle adjustment, focal length
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices of N x 3 vectors (N x 3 x 3)."""
+    z = np.zeros(len(v))
+    return np.stack(
+        [
+            np.stack([z, -v[:, 2], v[:, 1]], 1),
+            np.stack([v[:, 2], z, -v[:, 0]], 1),
+            np.stack([-v[:, 1], v[:, 0], z], 1),
+        ],
+        1,
+    )
+
+
+def _residuals(rs, ts, points, f, centre, tracks, weight):
+    cam = np.einsum("fij,mj->fmi", rs, points) + ts[:, None, :]  # F x M x 3
+    uv = f * cam[..., :2] / cam[..., 2:3] + centre
+    return cam, (uv - tracks) * weight[..., None]
+
+
+def bundle_adjust(
+    tracks: np.ndarray,
+    found: np.ndarray,
+    points: np.ndarray,
+    poses: list[tuple[np.ndarray, np.ndarray]],
+    k: np.ndarray,
+    *,
+    focal_free: bool = True,
+    iterations: int = 40,
+) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]], float, float]:
+    """Levenberg-Marquardt over every frame's pose, every marker's 3-D place and (``focal_free``) the
+    focal length, minimising the reprojection error of the ``found`` (F x M flags) pixels of ``tracks``
+    (F x M x 2). Returns the points, the poses, the focal length and the RMS reprojection error (px).
+
+    The focal length is observable because the head's depth relief changes the perspective as it nods
+    and turns; the alternation of :func:`estimate_structure` cannot move it, a joint solve can. The
+    gauge (the whole scene's rotation, translation and scale) is held by the damping; the caller puts
+    the result into the head frame."""
+    n_frames, n_points = tracks.shape[:2]
+    rs = np.array([p[0] for p in poses], float)
+    ts = np.array([p[1] for p in poses], float)
+    pts = np.array(points, float)
+    f = float(k[0, 0])
+    centre = k[:2, 2]
+    weight = found.astype(float)
+    n_pose = 6 * n_frames
+    size = n_pose + 3 * n_points + (1 if focal_free else 0)
+    cam, res = _residuals(rs, ts, pts, f, centre, tracks, weight)
+    cost = float((res**2).sum())
+    damping = 1e-3
+    frame_rows = np.repeat(np.arange(n_frames), n_points)
+    point_rows = np.tile(np.arange(n_points), n_frames)
+    for _ in range(iterations):
+        x, y, z = cam[..., 0], cam[..., 1], cam[..., 2]
+        # d(u, v) / d(camera point): F x M x 2 x 3, weighted (a lost marker's residual is zero).
+        dp = np.zeros((n_frames, n_points, 2, 3))
+        dp[..., 0, 0] = f / z
+        dp[..., 0, 2] = -f * x / z**2
+        dp[..., 1, 1] = f / z
+        dp[..., 1, 2] = -f * y / z**2
+        dp *= weight[..., None, None]
+        rotated = cam - ts[:, None, :]  # R X
+        d_rot = -dp @ _skew(rotated.reshape(-1, 3)).reshape(n_frames, n_points, 3, 3)  # left update
+        d_pts = dp @ rs[:, None]  # d / dX = dp R
+        jac = np.zeros((n_frames, n_points, 2, size))
+        frames, cols = np.arange(n_frames), 6 * np.arange(n_frames)
+        for c in range(3):
+            jac[frames, :, :, cols + c] = d_rot[..., c]
+            jac[frames, :, :, cols + 3 + c] = dp[..., c]
+        pcols = n_pose + 3 * np.arange(n_points)
+        for c in range(3):
+            jac[frame_rows, point_rows, :, pcols[point_rows] + c] = d_pts.reshape(-1, 2, 3)[..., c]
+        if focal_free:  # parameter: log f
+            jac[..., 0, -1] = f * x / z * weight
+            jac[..., 1, -1] = f * y / z * weight
+        jac = jac.reshape(-1, size)
+        r = res.reshape(-1)
+        normal = jac.T @ jac
+        grad = jac.T @ r
+        diag = np.maximum(np.diag(normal), 1e-9)
+        improved = False
+        for _ in range(8):
+            try:
+                step = -np.linalg.solve(normal + damping * np.diag(diag), grad)
+            except np.linalg.LinAlgError:
+                damping *= 10
+                continue
+            w = step[:n_pose].reshape(n_frames, 6)
+            new_rs = np.array([cv2.Rodrigues(v)[0] for v in w[:, :3]]) @ rs
+            new_ts = ts + w[:, 3:]
+            new_pts = pts + step[n_pose : n_pose + 3 * n_points].reshape(n_points, 3)
+            new_f = f * float(np.exp(step[-1])) if focal_free else f
+            new_cam, new_res = _residuals(new_rs, new_ts, new_pts, new_f, centre, tracks, weight)
+            new_cost = float((new_res**2).sum())
+            if new_cost < cost and (new_cam[..., 2] > 0).all():
+                rs, ts, pts, f, cam, res = new_rs, new_ts, new_pts, new_f, new_cam, new_res
+                done = cost - new_cost < 1e-7 * cost
+                cost = new_cost
+                damping = max(damping / 3, 1e-7)
+                improved = True
+                break
+            damping *= 10
+        if not improved or done:
+            break
+    rms = float(np.sqrt(cost / max(1, weight.sum() * 2)))
+    return pts, list(zip(rs, ts, strict=True)), f, rms
+
+
+@dataclass
+class Structure:
+    """What the protocol's neutral motion gave: the markers in the head frame of the still pose (cm),
+    each used frame's pose, the camera, and how well they explain the tracks."""
+
+    points: np.ndarray
+    poses: list[tuple[np.ndarray, np.ndarray]]
+    k: np.ndarray
+    rms: float  # reprojection error, pixels
+    focal_estimated: bool
+
+
+#: The focal lengths an estimate may take, as multiples of the image width: outside, the motion did
+#: not determine it (a webcam is 0.5-1.0; a zoomed or cropped video longer).
+FOCAL_RANGE = (0.3, 4.0)
+
+
+def reconstruct(
+    tracks: np.ndarray,
+    found: np.ndarray,
+    k: np.ndarray,
+    template: np.ndarray,
+    still: int,
+    *,
+    focal_free: bool,
+) -> Structure:
+    """The markers' 3-D places (and, ``focal_free``, the focal length) from F x M neutral tracks whose
+    first ``still`` frames are the still part; ``found`` (F x M) marks the pixels that were seen. The
+    alternation of :func:`estimate_structure`, on the frames where every marker was seen, starts a
+    joint bundle adjustment over every frame with at least 6 markers."""
+    complete = found.all(1)
+    start, _ = estimate_structure(tracks[complete], k, template, int(complete[:still].sum()), iterations=4)
+    use = found.sum(1) >= 6
+    tracks, found = tracks[use], found[use]
+    poses = [solve_pose(start[f], pix[f], k) for pix, f in zip(tracks, found, strict=True)]
+    points, poses, focal, rms = bundle_adjust(tracks, found, start, poses, k, focal_free=focal_free)
+    low, high = (v * 2 * k[0, 2] for v in FOCAL_RANGE)
+    estimated = focal_free and low <= focal <= high
+    if focal_free and not estimated:  # not determined: keep the guess, fit the rest to it
+        points, poses, focal, rms = bundle_adjust(tracks, found, start, poses, k, focal_free=False)
+    k = k.copy()
+    k[0, 0] = k[1, 1] = focal
+    # The joint solve may drift along the scale gauge: back to the starting (template) scale.
+    spread = np.sqrt(((start - start.mean(0)) ** 2).sum(1).mean())
+    points = (points - points.mean(0)) * spread / np.sqrt(((points - points.mean(0)) ** 2).sum(1).mean())
+    n_still = int(use[:still].sum())
+    r_still = _mean_rotation([r for r, _ in poses[: max(1, n_still)]])
+    head = _align_translation(points @ (HEAD_TO_CAMERA @ r_still).T, template)
+    poses = [solve_pose(head[f], pix[f], k) for pix, f in zip(tracks, found, strict=True)]
+    return Structure(head, poses, k, rms, estimated)

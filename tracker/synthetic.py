@@ -35,6 +35,40 @@ PROTOCOL_S = STILL_S + MOTION_S
 MARKER_RADIUS_CM = 0.3
 #: Camera-frame translation of the head frame's origin at rest: the face about 51 cm from the camera.
 REST = np.array([0.0, 1.0, 60.0])
+#: The focal length the actor's camera has unless told otherwise, as a multiple of the image width.
+DEFAULT_FOCAL = 1.1
+
+
+@dataclass(frozen=True)
+class HeadShape:
+    """A head the actor can wear: the generic template stretched (``scale``: x, y) and its relief in
+    front of the reference plane deepened (``relief``), the forehead references set back by
+    ``forehead_back`` cm, then every marker moved by its own seeded jitter. The drawn face follows the
+    same stretch, so the picture and the markers agree."""
+
+    name: str
+    description: str
+    scale: tuple[float, float] = (1.0, 1.0)
+    relief: float = 1.0
+    forehead_back: float = 0.0
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        """Head-frame points (N x 3, cm) on this head (no jitter)."""
+        out = np.asarray(points, dtype=float).copy()
+        out[:, 0] *= self.scale[0]
+        out[:, 1] *= self.scale[1]
+        out[:, 2] = _REFERENCE_Z + self.relief * (out[:, 2] - _REFERENCE_Z)
+        return out
+
+
+#: The reference plane's depth on the template (the cheekbones' and the forehead's markers).
+_REFERENCE_Z = float(TEMPLATE_POINTS[:4, 2].mean())
+HEADS: dict[str, HeadShape] = {
+    "a": HeadShape("a", "the generic head (with a few mm of its own)"),
+    # Never tune the tracker to one head: this one is 12 % wider and 8 % shorter, its lips and brows
+    # 40 % further in front of the reference plane, its forehead references 0.5 cm further back.
+    "b": HeadShape("b", "a wider, shorter face with deeper relief", (1.12, 0.92), 1.4, 0.5),
+}
 
 
 @dataclass(frozen=True)
@@ -59,7 +93,7 @@ class Pose:
 
 @dataclass(frozen=True)
 class Occlusion:
-    start: float  # seconds from the start of the performance's own part
+    start: float  # seconds from the start of the performance's own part (negative: in the protocol)
     end: float
     markers: tuple[str, ...] | None = None  # None: every marker (something passes in front of the face)
 
@@ -73,7 +107,7 @@ class Performance:
     pose: Callable[[float], Pose]
     noise: float = 0.0  # sigma of Gaussian pixel noise
     blur: float = 0.0  # sigma of a Gaussian blur, pixels
-    lighting: Callable[[float], float] = lambda t: 1.0
+    lighting: Callable[[float], float] = lambda t: 1.0  # of seconds from the part's start (< 0: protocol)
     occlusions: tuple[Occlusion, ...] = ()
 
     @property
@@ -234,6 +268,38 @@ _add(
 )
 
 
+def _rough_light(t: float) -> float:
+    """A light that dims by 30 % and comes back during the protocol's still second and nod."""
+    return 1.0 - 0.3 * _ramp(t + PROTOCOL_S - 0.3, 1.6, 0.4)
+
+
+_add(
+    Performance(
+        "rough",
+        "a rough start: noise, the light dimming during the protocol, BR3 hidden for 5 frames of the still"
+        " second and ML for 4 frames of the nod; then speech while shaking the head 10 degrees",
+        4.0,
+        _speech,
+        lambda t: Pose(yaw=10 * math.sin(2 * math.pi * 0.5 * t)),
+        noise=3.0,
+        lighting=_rough_light,
+        occlusions=(
+            Occlusion(0.4 - PROTOCOL_S, 0.4 - PROTOCOL_S + 5 / 30, ("BR3",)),
+            Occlusion(1.4 - PROTOCOL_S, 1.4 - PROTOCOL_S + 4 / 30, ("ML",)),
+        ),
+    )
+)
+_add(
+    Performance(
+        "slide",
+        "expressive, the head moving 4-5 cm in every direction without turning at all",
+        6.0,
+        _expressive,
+        lambda t: Pose(0, 0, 0, *(vars(_translate(t))[k] for k in ("x", "y", "z"))),
+    )
+)
+
+
 def protocol_pose(t: float) -> Pose:
     """The initialisation protocol: still, then a slow nod, then a slow turn (all neutral)."""
     if t < STILL_S:
@@ -270,16 +336,33 @@ class SyntheticActor:
     #: The actor's own head: how far its markers differ from the template (cm, z and x/y).
     depth_spread: float = 0.35
     face_spread: float = 0.1
+    #: Which head (:data:`HEADS`): "a" the generic one, "b" another shape.
+    shape: str = "a"
+    #: The camera's focal length as a multiple of the image width (a webcam: 0.5-1.0; zoomed: more).
+    focal: float = DEFAULT_FOCAL
+    #: The head's distance from the camera (cm, to the head frame's origin; the face is ~9 cm nearer).
+    #: None: 60 cm x focal / 1.1, so the face fills the same share of the picture at every focal
+    #: length (a user frames their face), and a short focal length means a near face, strong perspective.
+    distance: float | None = None
+    marker_cm: float = MARKER_RADIUS_CM  # the markers' radius
+    #: Sigma of Gaussian pixel noise on every frame, the protocol's too (added to the performance's own).
+    noise: float = 0.0
     k: np.ndarray = field(init=False)
     head: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
-        self.k = camera_matrix(self.width, self.height)
+        if self.shape not in HEADS:
+            raise FapError(f"no synthetic head {self.shape!r}; there are: {', '.join(HEADS)}")
+        self.k = camera_matrix(self.width, self.height, self.focal * self.width)
+        distance = REST[2] * self.focal / DEFAULT_FOCAL if self.distance is None else self.distance
+        self.rest = np.array([REST[0], REST[1], distance])
         rng = np.random.default_rng(self.seed)
         jitter = np.column_stack(
             [rng.normal(0, self.face_spread, (len(NAMES), 2)), rng.normal(0, self.depth_spread, len(NAMES))]
         )
-        self.head = TEMPLATE_POINTS + jitter
+        head = HEADS[self.shape]
+        self.head = head.apply(TEMPLATE_POINTS) + jitter
+        self.head[[NAMES.index("FL"), NAMES.index("FR")], 2] -= head.forehead_back
         self.fapu = fapu_from_markers(self.head)
         cv2.setRNGSeed(self.seed + 1)
         self._background = self._make_background()
@@ -328,7 +411,7 @@ class SyntheticActor:
             )  # an opening jaw swings the lower lip back a little
         r = rotation(math.radians(pose.pitch), math.radians(pose.yaw), math.radians(pose.roll))
         moved = (points - PIVOT) @ r.T + PIVOT
-        return moved @ HEAD_TO_CAMERA.T + REST + np.array([pose.x, -pose.y, pose.z])
+        return moved @ HEAD_TO_CAMERA.T + self.rest + np.array([pose.x, -pose.y, pose.z])
 
     def render(self, index: int) -> tuple[np.ndarray, Truth]:
         truth = self.truth(index)
@@ -336,16 +419,17 @@ class SyntheticActor:
         self._draw_markers(img, truth)
         perf = self.performance
         body = truth.time - PROTOCOL_S
-        if body >= 0 and any(o.start <= body < o.end for o in perf.occlusions):
+        if any(o.start <= body < o.end for o in perf.occlusions):
             self._draw_occluder(img, truth)
-        light = perf.lighting(max(body, 0.0))
+        light = perf.lighting(body)  # negative during the protocol: a performance may light that too
         if light != 1.0:
             img = cv2.convertScaleAbs(img, alpha=light)
         if perf.blur:
             img = cv2.GaussianBlur(img, (0, 0), perf.blur)
-        if perf.noise:
+        sigma = math.hypot(perf.noise, self.noise)
+        if sigma:
             noise = np.empty(img.shape, np.int16)
-            cv2.randn(noise, 0, perf.noise)
+            cv2.randn(noise, 0, sigma)
             img = cv2.add(img, noise, dtype=cv2.CV_8U)
         return img, truth
 
@@ -361,8 +445,9 @@ class SyntheticActor:
         return img
 
     def project_points(self, points: np.ndarray, pose: Pose | None = None) -> np.ndarray:
-        """Head-frame points (N x 3, cm), turned by the pose (none by default), in pixels (N x 2)."""
-        return project(self.points_cam({}, pose or Pose(), points), self.k)
+        """Head-frame points (N x 3, cm) of the generic head, put on this actor's head shape, turned by
+        the pose (none by default), in pixels (N x 2)."""
+        return project(self.points_cam({}, pose or Pose(), HEADS[self.shape].apply(points)), self.k)
 
     # -- drawing: a plain face around the markers, then the markers (round, shaded)
 
@@ -403,7 +488,7 @@ class SyntheticActor:
         for (u, v), z, seen in zip(truth.markers, cam[:, 2], truth.visible, strict=True):
             if not seen:
                 continue
-            r = f * MARKER_RADIUS_CM / z
+            r = f * self.marker_cm / z
             c = (int(round(u * 16)), int(round(v * 16)))
             for frac, colour in ((1.0, (0, 150, 0)), (0.7, (40, 215, 40)), (0.35, (130, 255, 130))):
                 cv2.circle(img, c, int(round(r * frac * 16)), colour, -1, cv2.LINE_AA, 4)
@@ -445,13 +530,43 @@ class SyntheticActor:
         return self.frames
 
 
+#: The options a source spec may give the actor after its performance's name, with their types.
+SPEC_OPTIONS: dict[str, Callable[[str], object]] = {
+    "head": str,
+    "focal": float,
+    "distance": float,
+    "marker": float,
+    "noise": float,
+    "size": lambda text: tuple(int(v) for v in text.lower().split("x")),
+    "seed": int,
+}
+
+
 def actor(spec: str = "synthetic", **kwargs) -> SyntheticActor:
-    """``synthetic`` or ``synthetic:NAME`` (a performance name) to an actor."""
-    _, _, name = spec.partition(":")
+    """``synthetic``, ``synthetic:NAME`` (a performance name) or ``synthetic:NAME,OPTION=VALUE,...`` to
+    an actor. Options: ``head`` (a or b), ``focal`` (x the width), ``distance`` (cm), ``marker`` (marker
+    radius, cm), ``noise`` (pixel sigma), ``size`` (WxH), ``seed``; keyword arguments override them."""
+    _, _, rest = spec.partition(":")
+    name, *options = rest.split(",") if rest else [""]
     name = name or "turn15"
     if name not in PERFORMANCES:
         raise FapError(f"no synthetic performance {name!r}; there are: {', '.join(PERFORMANCES)}")
-    return SyntheticActor(PERFORMANCES[name], **kwargs)
+    given: dict[str, object] = {}
+    for option in options:
+        key, _, value = option.partition("=")
+        if key not in SPEC_OPTIONS:
+            raise FapError(f"{spec}: no actor option {key!r}; there are: {', '.join(SPEC_OPTIONS)}")
+        try:
+            given[key] = SPEC_OPTIONS[key](value)
+            if key == "size" and len(given[key]) != 2:
+                raise ValueError(value)
+        except ValueError:
+            raise FapError(f"{spec}: {key}={value!r} is not a valid value") from None
+    renamed = {"head": "shape", "marker": "marker_cm"}
+    args = {renamed.get(k, k): v for k, v in given.items()}
+    if "size" in args:
+        args["width"], args["height"] = args.pop("size")
+    return SyntheticActor(PERFORMANCES[name], **(args | kwargs))
 
 
 def neutral_picture(size: tuple[int, int] = (640, 480)) -> tuple[np.ndarray, dict[str, np.ndarray]]:

@@ -22,6 +22,7 @@ Smoothing is applied by the caller (:mod:`tracker.smoothing`) so it can be chose
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import cv2
@@ -35,10 +36,11 @@ from .geometry import HEAD_TO_CAMERA, angles, camera_matrix
 from .head import TEMPLATE_POINTS, TRACKED_FAPS, faps_from_displacements, fapu_from_markers
 from .layout import DEFAULT_LAYOUT, Layout
 from .segment import STRIDES, Acceptance, Box, RegionScan, early_stop, find_blobs, split_cluster
-from .sfm import estimate_structure, solve_pose
+from .sfm import reconstruct, solve_pose
 
 METHODS = ("3d", "homography")
 _REF = np.array([0, 1, 2, 3])
+_ML, _MR = DEFAULT_LAYOUT.index("ML"), DEFAULT_LAYOUT.index("MR")
 
 
 class TrackingError(FapError):
@@ -60,7 +62,16 @@ class Result:
 @dataclass
 class _Init:
     frames: list = field(default_factory=list)  # pixel positions per frame (14 x 2)
-    areas: list = field(default_factory=list)
+    found: list = field(default_factory=list)  # per frame, which markers were seen (14 flags)
+    areas: list = field(default_factory=list)  # the markers' areas in the first frame
+    offset: int = 0  # the source's index of the first frame
+    window: tuple[int, int] | None = None  # the neutral second: frames [a, b) of ``frames``
+    run_start: int = 0  # where the steady stretch being watched began
+    waiting: str = ""  # what the initialisation last said it waits for
+
+
+#: Below this much head rotation during the protocol (degrees), the focal length is not estimated.
+_MIN_ROTATION = 4.0
 
 
 class Tracker:
@@ -79,8 +90,14 @@ class Tracker:
         focal: float | None = None,
         still_s: float = 1.0,
         motion_s: float = 2.0,
+        wait_s: float = 10.0,
         calibrate: bool = False,
+        on_note: Callable[[str], None] | None = None,
     ) -> None:
+        """``focal``: the camera's focal length in pixels (None: estimated from the protocol's motion).
+        ``wait_s``: how long the initialisation waits for a still neutral second before it gives up.
+        ``on_note``: called with each sentence the tracker has to say (what it waits for, the focal
+        length it estimated); :attr:`notes` keeps them too."""
         if method not in METHODS:
             raise FapError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
         self.fps = fps
@@ -89,6 +106,9 @@ class Tracker:
         self.focal = focal
         self.still = max(1, round(still_s * fps))
         self.motion = max(0, round(motion_s * fps))
+        self.wait = max(self.still + self.motion, round(wait_s * fps))
+        self.on_note = on_note
+        self.notes: list[str] = []
         self.calibrate = calibrate
         self.low, self.high = layout.hsv_arrays()
         self.groups = [np.array(g) for g in layout.groups().values()]
@@ -110,6 +130,9 @@ class Tracker:
         self.lost = np.zeros(n, int)  # frames since each marker was last found
         self.accept = Acceptance()
         self.radius = 5.0  # a marker's radius in pixels: a guess until the neutral frames measure it
+        # The length search margins and gates are made of: a marker's radius, but never less than a share
+        # of the face's size (tiny markers on a small face still move as far as the face does).
+        self.unit = 5.0
         self.lost_frames = 0  # frames with at least one marker lost
         self.relocations = 0
         self.rejected = 0  # marker detections refused because they broke the layout's order
@@ -152,6 +175,7 @@ class Tracker:
             self._kinv = np.linalg.inv(self.k)
         self.frames_seen += 1
         if self.pos is None:
+            self._init.offset = index
             self._locate(frame, first=True)
             return None
         found, regions = self._follow(frame)
@@ -166,7 +190,10 @@ class Tracker:
         """Find the face over the whole frame: blobs matched to the expected layout (the template at
         the start, the last tracked configuration when recovering) by a similarity fit (ICP)."""
         w, h = self.size
-        blobs = find_blobs(frame, Box(0, 0, w, h), self.low, self.high, self.accept)
+        # The first frame knows nothing of the markers' size: any blob of a pixel or more; the 14
+        # largest are taken, and the neutral frames then set the acceptance from their sizes.
+        accept = Acceptance.for_markers(None) if first else self.accept
+        blobs = find_blobs(frame, Box(0, 0, w, h), self.low, self.high, accept)
         if first:
             n = len(self.layout.markers)
             if len(blobs) < n:
@@ -193,21 +220,93 @@ class Tracker:
         self.lost[:] = np.where(match >= 0, 0, self.lost + 1)
         if first:
             self._init.frames.append(pos.copy())
-            self._init.areas.append(blobs[match, 2].tolist())
+            self._init.found.append(np.ones(len(pos), bool))
+            self._init.areas.append(blobs[match, 2])
+            self.area = float(np.median(blobs[match, 2]))
+            self.accept = Acceptance.for_markers(self.area)
+            self.radius = math.sqrt(self.area / math.pi)
+            self.unit = max(self.radius, 0.06 * float(np.linalg.norm(pos[_ML] - pos[_MR])))
         return True
 
     def _collect(self, frame: np.ndarray, found: np.ndarray) -> None:
+        """One frame of the protocol: wait for a still neutral second (the best one: the steadiest, its
+        markers seen), then for the neutral nod and turn after it; a marker missing for a few frames,
+        noise or a light change only makes it wait. Gives up after ``wait_s`` seconds."""
         init = self._init
-        if not found.all():
-            raise TrackingError(
-                f"lost {', '.join(self.layout.names[i] for i in np.flatnonzero(~found))} during"
-                " initialisation: keep the face neutral and in view for the first seconds"
-            )
         init.frames.append(self.pos.copy())
-        if len(init.frames) == self.still and self.calibrate:
-            self._calibrate(frame)
-        if len(init.frames) >= self.still + self.motion:
+        init.found.append(found.copy())
+        n = len(init.frames)
+        missing = [self.layout.names[i] for i in np.flatnonzero(self.lost >= 3)]
+        if init.window is None:
+            window = self._still_window()
+            if window is not None:
+                init.window = window
+                a, b = window
+                self._say(
+                    f"initialisation: the neutral second is frames {init.offset + a}-{init.offset + b - 1};"
+                    " now, still neutral, nod and turn slowly"
+                )
+                if self.calibrate:
+                    self._calibrate(frame)
+            elif missing:
+                self._wait(f"waiting for {', '.join(missing)} to be seen (a still neutral second needs them)")
+            elif n > 2 * self.still:  # the protocol's still second is over, and none was steady enough
+                self._wait("waiting for a still neutral second (the face neutral, the head still)")
+        elif n >= init.window[1] + self.motion:
             self._finish_init()
+            return
+        elif missing:
+            self._wait(f"waiting for {', '.join(missing)} (lost during the nod and turn; frames without it are left out)")
+        if not self.ready and n >= self.wait:
+            if init.window is not None:  # a still second, but the nod and turn never came: use what there is
+                self._finish_init()
+                return
+            raise TrackingError(
+                f"no still neutral second with every marker seen in the first {self.wait / self.fps:.0f} s"
+                + (f" ({', '.join(missing)} not found)" if missing else "")
+                + ": keep the face neutral, still and in view for the first seconds, then nod and turn"
+            )
+
+    def _still_window(self) -> tuple[int, int] | None:
+        """The steadiest ``still`` frames of the still run that has just ended (the head started to move),
+        each marker seen in most of them; None while the run goes on or when there is none yet."""
+        init = self._init
+        tracks, seen = np.array(init.frames), np.array(init.found)
+        n, w = len(tracks), self.still
+        if n < w + 1:
+            return None
+        size = max(1.0, float(np.linalg.norm(tracks[0, _ML] - tracks[0, _MR])))  # the face's scale
+        limit = 0.04 * size  # a still head sways less; the nod moves markers ten times as far
+        # Has the head left the last steady stretch? The newest frame against the run's median.
+        run_start = init.run_start
+        ref = np.median(tracks[run_start:n - 1], 0)
+        moved = seen[-1] & (np.linalg.norm(tracks[-1] - ref, axis=1) > 2 * limit)
+        if not moved.any():
+            if n - run_start < 6 * w:  # a long still: the nod may never show; decide on what is there
+                return None
+        best, best_score = None, float("inf")
+        for a in range(run_start, n - w + 1 - (1 if moved.any() else 0)):
+            t, s = tracks[a : a + w], seen[a : a + w]
+            if (s.mean(0) < 0.6).any():
+                continue
+            med = np.median(t, 0)
+            dev = np.where(s, np.linalg.norm(t - med, axis=2), 0.0)
+            score = float(dev.max())
+            if score <= limit and score < best_score:
+                best, best_score = (a, a + w), score
+        if best is None:
+            init.run_start = n - 1  # no still second in that stretch: look again from here
+        return best
+
+    def _wait(self, text: str) -> None:
+        if text != self._init.waiting:
+            self._init.waiting = text
+            self._say(f"initialisation: {text}")
+
+    def _say(self, text: str) -> None:
+        self.notes.append(text)
+        if self.on_note is not None:
+            self.on_note(text)
 
     def _calibrate(self, frame: np.ndarray) -> None:
         """Colour range from the markers' own pixels on the neutral frame."""
@@ -232,28 +331,54 @@ class Tracker:
 
     def _finish_init(self) -> None:
         init = self._init
-        tracks = np.array(init.frames)
-        self.neutral_px = tracks[: self.still].mean(0)
-        self.area = area = float(np.median(init.areas[0]))
-        self.accept = Acceptance(min_area=max(3.0, area * 0.2), max_area=area * 5 + 30)
+        a, b = init.window
+        tracks, seen = np.array(init.frames), np.array(init.found)
+        still_tracks, still_seen = tracks[a:b], seen[a:b]
+        # Each marker's neutral place: its mean over the still frames where it was seen.
+        self.neutral_px = (still_tracks * still_seen[..., None]).sum(0) / still_seen.sum(0)[:, None]
+        areas = np.concatenate(init.areas) if init.areas else np.array([self.area])
+        self.area = area = float(np.median(areas))
+        self.accept = Acceptance.for_markers(area)
         self.radius = math.sqrt(area / math.pi)
         # FAPU in initialisation-space pixels (FAP axes: x = image x, y = -image y).
         self.fapu_px = fapu_from_markers(self.neutral_px * np.array([1, -1]))
+        self.unit = max(self.radius, 0.06 * self.fapu_px.MW0)
         self._init_space = self.neutral_px.copy()
         # Pairs of markers of one group that are well apart along an axis on the neutral face: their order
         # there must hold in initialisation space (expression moves markers less than half that far).
         self._order_pairs = [
             (int(i), int(j), axis, float(np.sign(self.neutral_px[j, axis] - self.neutral_px[i, axis])))
             for g in self.groups
-            for a, i in enumerate(g)
-            for j in g[a + 1 :]
+            for a_, i in enumerate(g)
+            for j in g[a_ + 1 :]
             for axis in (0, 1)
             if abs(self.neutral_px[j, axis] - self.neutral_px[i, axis]) > 0.25 * self.fapu_px.MW0
         ]
-        model, poses = estimate_structure(tracks, self.k, TEMPLATE_POINTS, self.still)
-        self.model = model
-        self.fapu_cm = fapu_from_markers(model)
-        self._pose_guess = poses[-1]
+        # The still second (its mean as one frame, every marker in it) and the nod and turn after it.
+        motion = slice(b, b + self.motion)
+        sfm_tracks = np.concatenate([self.neutral_px[None], tracks[motion]])
+        sfm_seen = np.concatenate([np.ones((1, len(self.neutral_px)), bool), seen[motion]])
+        rotation = _rotation_seen(sfm_tracks, sfm_seen, self.fapu_px.MW0)
+        focal_free = self.focal is None and rotation >= _MIN_ROTATION
+        structure = reconstruct(sfm_tracks, sfm_seen, self.k, TEMPLATE_POINTS, 1, focal_free=focal_free)
+        self.model = structure.points
+        self.k = structure.k
+        self._kinv = np.linalg.inv(self.k)
+        w = self.size[0]
+        f = self.k[0, 0]
+        if self.focal is not None:
+            self._say(f"focal length {f:.0f} px ({f / w:.2f} x the image width), as --focal gave it")
+        elif structure.focal_estimated:
+            self._say(
+                f"focal length estimated from the nod and turn: {f:.0f} px ({f / w:.2f} x the image width;"
+                f" reprojection error {structure.rms:.2f} px); --focal overrides it"
+            )
+        else:
+            why = "too little head motion" if rotation < _MIN_ROTATION else "the motion did not determine it"
+            self._say(f"focal length assumed: {f:.0f} px ({f / w:.2f} x the image width; {why}); --focal sets it")
+        self.fapu_cm = fapu_from_markers(self.model)
+        seen = self.lost == 0
+        self._pose_guess = solve_pose(self.model[seen], self.pos[seen], self.k) if seen.sum() >= 6 else structure.poses[-1]
         self.ready = True
 
     # ------------------------------------------------------------------------------------ tracking
@@ -262,7 +387,7 @@ class Tracker:
         """Each group's box: its predicted markers plus a margin that grows with speed and with the
         frames its markers have been lost; then kept apart."""
         w, h = self.size
-        radius = self.radius
+        radius = self.unit
         order, starts = self._group_order
         p = pred[order]
         lo = np.minimum.reduceat(p, starts)
@@ -304,7 +429,7 @@ class Tracker:
             found[_REF] = False  # a reference quad turned inside out: two references swapped
             self.rejected += 4
         # References lost two frames running: locate the face again over the whole frame.
-        lost_refs = self.ready and not found[_REF].all() and self.lost[_REF].max() >= 1
+        lost_refs = not found[_REF].all() and self.lost[_REF].max() >= 1
         if lost_refs and self._locate(frame, first=False):
             self.relocations += 1
             return self.lost == 0, boxes
@@ -441,16 +566,21 @@ def _fit_layout(expected: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.n
     spacing = float(np.median(d.min(1)))  # typical distance to the nearest marker
     gate = 2.0 * spacing * scale
     same = np.zeros(len(expected), int)  # one group: any marker may take any blob
-    for _ in range(8):
+    for step in range(10):
         match = _assign_all(fitted, same, pts, np.zeros(len(pts), int), [gate])
         ok = match >= 0
         if ok.sum() < 3:
             break
-        m, _ = cv2.estimateAffinePartial2D(expected[ok], pts[match[ok]])
+        # A similarity first; then a full affine map, for a face whose proportions are not the
+        # template's (wider, shorter) or that is seen a little from the side.
+        if step < 4 or ok.sum() < 6:
+            m, _ = cv2.estimateAffinePartial2D(expected[ok], pts[match[ok]], method=cv2.LMEDS)
+        else:
+            m, _ = cv2.estimateAffine2D(expected[ok], pts[match[ok]], method=cv2.LMEDS)
         if m is None:
             break
         fitted = expected @ m[:, :2].T + m[:, 2]
-        gate = max(0.45 * spacing * math.hypot(m[0, 0], m[1, 0]), 2.0)
+        gate = max(0.45 * spacing * math.sqrt(abs(np.linalg.det(m[:, :2]))), 2.0)
     return _assign_all(fitted, same, pts, np.zeros(len(pts), int), [gate]), fitted
 
 
@@ -515,3 +645,18 @@ def _separate(lo: np.ndarray, hi: np.ndarray, points: list[np.ndarray]) -> list[
 
 
 __all__ = ["METHODS", "Result", "Tracker", "TrackingError"]
+
+
+def _rotation_seen(tracks: np.ndarray, seen: np.ndarray, mouth_width: float) -> float:
+    """Roughly how far (degrees) the head turned from the first frame of ``tracks``: the template's
+    pose in each frame, with a focal length of the face's typical framing. Enough to tell a nod and a
+    turn from a head held still, which leaves the focal length undetermined."""
+    k = camera_matrix(1, 1, 10.0 * mouth_width)  # a 5 cm mouth at 50 cm: any framing, any resolution
+    k[:2, 2] = tracks[0].mean(0)
+    first, _ = solve_pose(TEMPLATE_POINTS, tracks[0], k)
+    most = 0.0
+    for pix, s in zip(tracks[1:], seen[1:], strict=True):
+        if s.sum() >= 6:
+            r, _ = solve_pose(TEMPLATE_POINTS[s], pix[s], k)
+            most = max(most, math.degrees(np.linalg.norm(cv2.Rodrigues(r @ first.T)[0])))
+    return most
