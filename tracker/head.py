@@ -74,6 +74,17 @@ MARKER_FAPS: tuple[tuple[int, str, int, int], ...] = (
     (37, "BL1", 0, -1),
     (38, "BR1", 0, +1),
 )
+#: Markers that the FAPs move along one head axis only (the lips' middles up and down, the middle and
+#: outer brow markers up and down): (layout index, that axis as a head-frame unit vector). Across that
+#: axis they are as rigid as the references, and the lips' middles lie 1-2 cm in front of them, so
+#: they help to fix the head's pose (:func:`tracker.sfm.refine_pose`).
+LINE_MARKERS: tuple[tuple[int, np.ndarray], ...] = tuple(
+    (NAMES.index(m), np.eye(3)[axes.pop()])
+    for m, axes in (
+        (m, {a for _, n, a, _ in MARKER_FAPS if n == m}) for m in dict.fromkeys(n for _, n, _, _ in MARKER_FAPS)
+    )
+    if len(axes) == 1
+)
 POSE_FAPS = (48, 49, 50)
 #: Every FAP the tracker sends, in number order.
 TRACKED_FAPS = tuple(sorted({f for f, *_ in MARKER_FAPS} | set(POSE_FAPS)))

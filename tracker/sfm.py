@@ -256,3 +256,64 @@ def reconstruct(
     head = _align_translation(points @ (HEAD_TO_CAMERA @ r_still).T, template)
     poses = [solve_pose(head[f], pix[f], k) for pix, f in zip(tracks, found, strict=True)]
     return Structure(head, poses, k, rms, estimated)
+
+
+def _project(points: np.ndarray, r: np.ndarray, t: np.ndarray, k: np.ndarray) -> np.ndarray:
+    cam = points @ r.T + t
+    return cam[:, :2] / cam[:, 2:3] * k[0, 0] + k[:2, 2]
+
+
+def pose_residuals(points, pixels, lines, r: np.ndarray, t: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """The pose's residuals (pixels): the rigid points' x and y, each line marker's distance across
+    the image of its line (see :func:`refine_pose`)."""
+    starts, axes, seen_at = lines
+    rigid = (_project(points, r, t, k) - pixels).ravel()
+    a = _project(starts, r, t, k)
+    d = _project(starts + axes, r, t, k) - a
+    normal = np.column_stack([-d[:, 1], d[:, 0]]) / np.linalg.norm(d, axis=1, keepdims=True)
+    return np.concatenate([rigid, ((seen_at - a) * normal).sum(1)])
+
+
+def refine_pose(
+    points: np.ndarray,
+    pixels: np.ndarray,
+    k: np.ndarray,
+    guess: tuple[np.ndarray, np.ndarray],
+    lines: tuple[np.ndarray, np.ndarray, np.ndarray],
+    *,
+    fixed_rotation: bool = False,
+    iterations: int = 3,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The head pose (R, t) from rigid points (``points`` M x 3, seen at ``pixels``) and from markers
+    that move along one head axis only (``lines``: their neutral places N x 3, that axis N x 3, where
+    they are seen N x 2): each of those must lie on the image of its line, which says nothing along
+    the line and everything across it. The upper and lower lip's middles, which sit 1-2 cm in front of
+    the rigid references, pin the yaw that four nearly coplanar references leave loose.
+
+    Gauss-Newton from ``guess`` (numerical derivatives) over a small rotation ``w`` (camera frame,
+    R = exp(w) R_guess) and t; ``fixed_rotation``: t only. Also returns (J^T J)^-1 of the parameters
+    (w, t): times the pixels' noise variance, their covariance."""
+    r_guess = guess[0]
+    n = 3 if fixed_rotation else 6
+
+    def pose(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if fixed_rotation:
+            return r_guess, p
+        return cv2.Rodrigues(p[:3])[0] @ r_guess, p[3:]
+
+    def residuals(p: np.ndarray) -> np.ndarray:
+        return pose_residuals(points, pixels, lines, *pose(p), k)
+
+    p = np.array(guess[1], float) if fixed_rotation else np.concatenate([np.zeros(3), guess[1]])
+    steps = np.array(([] if fixed_rotation else [1e-5] * 3) + [1e-4] * 3)
+    eye = np.eye(n)
+    jac = np.zeros((0, n))
+    for _ in range(iterations):
+        r0 = residuals(p)
+        jac = np.column_stack([(residuals(p + eye[i] * steps[i]) - r0) / steps[i] for i in range(n)])
+        delta = np.linalg.lstsq(jac, -r0, rcond=None)[0]
+        p = p + delta
+        if np.abs(delta).max() < 1e-7:
+            break
+    r, t = pose(p)
+    return r, t.copy(), np.linalg.pinv(jac.T @ jac)

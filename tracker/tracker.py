@@ -33,14 +33,17 @@ from fap.errors import FapError
 from fap.fapu import AU, FAPU
 
 from .geometry import HEAD_TO_CAMERA, angles, camera_matrix
-from .head import TEMPLATE_POINTS, TRACKED_FAPS, faps_from_displacements, fapu_from_markers
+from .head import LINE_MARKERS, TEMPLATE_POINTS, TRACKED_FAPS, faps_from_displacements, fapu_from_markers
 from .layout import DEFAULT_LAYOUT, Layout
 from .segment import STRIDES, Acceptance, Box, RegionScan, early_stop, find_blobs, split_cluster
-from .sfm import reconstruct, solve_pose
+from .posefilter import RotationFilter
+from .sfm import pose_residuals, reconstruct, refine_pose, solve_pose
 
 METHODS = ("3d", "homography")
 _REF = np.array([0, 1, 2, 3])
 _ML, _MR = DEFAULT_LAYOUT.index("ML"), DEFAULT_LAYOUT.index("MR")
+_LINES = np.array([i for i, _ in LINE_MARKERS])
+_LINE_AXES = np.array([axis for _, axis in LINE_MARKERS])
 
 
 class TrackingError(FapError):
@@ -378,6 +381,12 @@ class Tracker:
             self._say(f"focal length assumed: {f:.0f} px ({f / w:.2f} x the image width; {why}); --focal sets it")
         self.fapu_cm = fapu_from_markers(self.model)
         seen = self.lost == 0
+        # The rotation is reported from the neutral as the references and lines show it (not from the
+        # still pose the structure was solved in): a model a little off then costs no standing tilt.
+        lines = (self.model[_LINES], _LINE_AXES, self.neutral_px[_LINES])
+        neutral = refine_pose(self.model[_REF], self.neutral_px[_REF], self.k, structure.poses[0], lines)[0]
+        self._neutral_rotation = neutral
+        self._rotation = RotationFilter(self.fps, neutral)
         self._pose_guess = solve_pose(self.model[seen], self.pos[seen], self.k) if seen.sum() >= 6 else structure.poses[-1]
         self.ready = True
 
@@ -497,10 +506,19 @@ class Tracker:
     def _measure_3d(self, found: np.ndarray):
         if found[_REF].all():
             r, t = solve_pose(self.model[_REF], self.pos[_REF], self.k, self._pose_guess)
+            seen = found[_LINES]
+            lines = (self.model[_LINES][seen], _LINE_AXES[seen], self.pos[_LINES][seen])
+            rigid = self.model[_REF], self.pos[_REF]
+            r, t, cov = refine_pose(*rigid, self.k, (r, t), lines)
+            # The residuals' variance per coordinate: 8 + lines equations, 6 unknowns.
+            dof = 2 + int(seen.sum())
+            res = pose_residuals(*rigid, lines, r, t, self.k)
+            r = self._rotation.update(r, cov[:3, :3], float(res @ res) / dof)
+            r, t, _ = refine_pose(*rigid, self.k, (r, t), lines, fixed_rotation=True)
             self._pose_guess = (r, t)
         else:
             r, t = self._pose_guess
-        rel = HEAD_TO_CAMERA @ r
+        rel = HEAD_TO_CAMERA @ r @ self._neutral_rotation.T @ HEAD_TO_CAMERA
         pitch, yaw, roll = (math.degrees(a) for a in angles(rel))
         # Each marker's ray, cut with the plane through its neutral position parallel to the face.
         rays = np.column_stack([self.pos, np.ones(14)]) @ self._kinv.T
