@@ -3,6 +3,7 @@ synthetic actor's ground truth."""
 
 import json
 import math
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -25,7 +26,7 @@ from tracker.segment import Acceptance, Box, RegionScan, early_stop, find_blobs
 from tracker.sfm import estimate_structure
 from tracker.smoothing import Gaussian, OneEuro
 from tracker.sources import open_source
-from tracker.synthetic import PERFORMANCES, SyntheticActor, actor
+from tracker.synthetic import PERFORMANCES, Occlusion, SyntheticActor, actor
 from tracker.tracker import Tracker, TrackingError, _assign_all, _same_turn, _separate, marker_feature_points
 
 LOW, HIGH = DEFAULT_LAYOUT.hsv_arrays()
@@ -291,10 +292,6 @@ def test_occlusion_lighting_noise_and_fast_motion():
     assert ev.overall <= 20
 
 
-def test_the_tracker_needs_the_markers_at_the_start():
-    blank = np.zeros((480, 640, 3), np.uint8)
-    with pytest.raises(FapError, match="found 0 of the 14 markers"):
-        Tracker().track(blank, 0)
 
 
 def test_conformation_is_the_performers():
@@ -337,3 +334,101 @@ def test_a_lossy_mp4v_video_still_tracks_within_20_fapu():
 
     overall, worst = evaluate_video("turn15", ".mp4")
     assert overall <= 20 and worst <= 25
+
+
+# ------------------------------------------------------------------- cameras it was not tuned on
+
+
+def short(name: str, seconds: float, **options) -> SyntheticActor:
+    """The actor performing ``name`` cut to ``seconds`` after the protocol (fast tests)."""
+    return SyntheticActor(replace(PERFORMANCES[name], duration=seconds), **options)
+
+
+def test_actor_options_from_the_source_spec():
+    a = actor("synthetic:nod,head=b,focal=0.5,size=320x240,noise=2,marker=0.2")
+    assert (a.shape, a.focal, a.width, a.height, a.noise, a.marker_cm) == ("b", 0.5, 320, 240, 2.0, 0.2)
+    assert a.k[0, 0] == 160 and a.k[0, 2] == 160
+    # the other head: wider, shorter, deeper; the face keeps its share of the picture at any focal
+    b, default = actor("synthetic:nod", shape="b"), actor("synthetic:nod")
+    assert np.ptp(b.head[:, 0]) > 1.08 * np.ptp(default.head[:, 0])
+    assert b.head[NAMES.index("MT"), 2] - b.head[0, 2] > 1.2 * (default.head[NAMES.index("MT"), 2] - default.head[0, 2])
+    near = actor("synthetic:nod", focal=0.5).truth(0).markers
+    far = default.truth(0).markers
+    assert np.ptp(near[:, 0]) == pytest.approx(np.ptp(far[:, 0]), rel=0.05)
+    with pytest.raises(FapError, match="no actor option 'zoom'"):
+        actor("synthetic:nod,zoom=2")
+    with pytest.raises(FapError, match="size='big' is not a valid value"):
+        actor("synthetic:nod,size=big")
+    with pytest.raises(FapError, match="no synthetic head 'c'"):
+        actor("synthetic:nod,head=c")
+
+
+@pytest.mark.parametrize(("shape", "focal"), [("b", 0.5), ("a", 1.4)])
+def test_the_focal_length_is_estimated_and_the_faps_hold_without_it(shape, focal):
+    a = short("shake", 2.0, shape=shape, focal=focal, width=320, height=240)
+    notes = []
+    ev = evaluate("shake", "3d", a, on_note=notes.append)
+    assert ev.focal == pytest.approx(focal * 320, rel=0.12)  # never told: estimated from the protocol
+    assert any("focal length estimated from the nod and turn" in n for n in notes), notes
+    assert ev.max_rotation >= 14 and ev.overall <= 20, ev.rms
+    assert ev.wrong_markers == 0
+
+
+def test_a_given_focal_length_overrides_the_estimate():
+    a = short("neutral", 0.5, focal=0.8, width=320, height=240)
+    notes = []
+    ev = evaluate("neutral", "3d", a, focal=300.0, on_note=notes.append)
+    assert ev.focal == 300.0 and any("as --focal gave it" in n for n in notes)
+
+
+def test_markers_two_pixels_across_on_a_small_face():
+    # 320x240, markers 2 px across (about 3 px of area), the face about 70 px wide
+    a = short("speech", 1.5, width=320, height=240, marker_cm=0.2, distance=85)
+    img, truth = a.render(0)
+    mask = cv2.inRange(cv2.cvtColor(img, cv2.COLOR_BGR2HSV), LOW, HIGH)
+    n, _, stats, _ = cv2.connectedComponentsWithStats(mask)
+    assert n - 1 == 14 and np.median(stats[1:, 4]) <= 4  # they really are that small
+    assert np.ptp(truth.markers[:, 0]) < 80
+    ev = evaluate("speech", "3d", a)
+    assert ev.lost_frames == 0 and ev.wrong_markers == 0
+    assert ev.overall <= 20, ev.rms
+
+
+def test_acceptance_follows_the_markers_size():
+    tiny, big = Acceptance.for_markers(3.0), Acceptance.for_markers(40.0)
+    speck = np.array([[10.0, 10.0, 3.0, 3.0, 1.0]])  # three pixels in a row
+    assert tiny.ok(speck).all() and not big.ok(speck).any()
+    marker = np.array([[10.0, 10.0, 40.0, 7.0, 7.0]])
+    assert big.ok(marker).all() and not tiny.ok(marker).any()  # 13 times a tiny marker's area
+    streak = np.array([[10.0, 10.0, 30.0, 15.0, 2.0]])
+    assert not big.ok(streak).any()
+
+
+def test_a_rough_start_waits_and_says_what_for():
+    notes = []
+    ev = evaluate("rough", "3d", on_note=notes.append)  # noise, a light change, BR3 and ML hidden
+    assert any("waiting for" in n for n in notes) and any("neutral second is frames" in n for n in notes), notes
+    assert ev.overall <= 20 and ev.wrong_markers == 0
+
+
+def test_the_initialisation_gives_up_after_the_stated_time():
+    hidden = (Occlusion(0.2 - 3.0, 10.0, ("BR3",)),)  # BR3 hidden from 0.2 s on
+    a = SyntheticActor(replace(PERFORMANCES["neutral"], occlusions=hidden), width=320, height=240)
+    notes = []
+    tracker = Tracker(fps=a.fps, wait_s=2.0, on_note=notes.append)
+    # (the occluder drawn over BR3 hides its neighbour BR2 too at this size)
+    with pytest.raises(TrackingError, match=r"in the first 2 s \([^)]*BR3 not found\)"):
+        for i in range(a.frames):
+            tracker.track(a.render(i)[0], i)
+    assert i == 59 and any("waiting for" in n and "BR3" in n for n in notes)
+
+
+def test_a_first_frame_without_every_marker_makes_it_wait():
+    blank = np.zeros((240, 320, 3), np.uint8)
+    notes = []
+    tracker = Tracker(fps=10, wait_s=1.0, on_note=notes.append)
+    for i in range(9):
+        assert tracker.track(blank, i) is None
+    assert notes == ["initialisation: waiting for the 14 markers (found 0 of them)"]
+    with pytest.raises(FapError, match="found 0 of the 14 markers in the first 1 s"):
+        tracker.track(blank, 9)

@@ -1,12 +1,16 @@
 """Benchmark of the tracker: speed on one core at 640x480, accuracy against the synthetic actor's
-ground truth (both head-motion corrections side by side), robustness to occlusion.
+ground truth (both head-motion corrections side by side), robustness to occlusion, and the cameras it
+was not tuned on: focal length 0.5-1.4 x the width (never given to the tracker), both head shapes,
+320x240 and 640x480.
 
-    python tools/bench_tracker.py
+    python tools/bench_tracker.py              # everything
+    python tools/bench_tracker.py --cameras    # only the camera table
 """
 
 from __future__ import annotations
 
 import statistics
+import sys
 import time
 
 import cv2
@@ -42,7 +46,44 @@ def speed(name: str = "turn15", repeat: int = 5) -> tuple[float, float]:
     return max(rates), statistics.median(rates)
 
 
+FOCALS = (0.5, 0.8, 1.1, 1.4)
+SIZES = ((320, 240), (640, 480))
+
+
+def cameras(heads: tuple[str, ...] = ("a", "b")) -> None:
+    """Default settings (no --focal): per head, size and true focal length, the expression RMS of a
+    15-degree nod and shake, the focal length estimated, and the largest rotation reported while the
+    head slides 4-5 cm without turning."""
+    print("cameras: expression RMS in FAPU (worst FAP in brackets), default settings, focal length estimated")
+    print("  head  size     focal  nod +-15         shake +-15       estimated focal   slide: max rotation")
+    worst_rms, worst_rotation = 0.0, 0.0
+    for shape in heads:
+        for width, height in SIZES:
+            for focal in FOCALS:
+                cells, estimates = [], []
+                for name in ("nod", "shake"):
+                    a = actor(f"synthetic:{name}", shape=shape, focal=focal, width=width, height=height)
+                    ev = evaluate(name, "3d", a)
+                    worst = max(ev.rms.values())
+                    cells.append(f"{ev.overall:5.1f} ({worst:5.1f})")
+                    estimates.append(ev.focal / width)
+                    worst_rms = max(worst_rms, ev.overall)
+                a = actor("synthetic:slide", shape=shape, focal=focal, width=width, height=height)
+                ev = evaluate("slide", "3d", a)
+                worst_rotation = max(worst_rotation, ev.max_pose_error)
+                est = "/".join(f"{v:.2f}" for v in estimates)
+                print(
+                    f"  {shape:<5} {width}x{height:<4} {focal:4.1f}   {cells[0]:<16} {cells[1]:<16} {est:<17}"
+                    f" {ev.max_pose_error:4.2f} deg (pitch/yaw/roll RMS {'/'.join(f'{v:.2f}' for v in ev.pose_rms)})",
+                    flush=True,
+                )
+    print(f"  worst overall RMS {worst_rms:.1f} FAPU; largest rotation reported without rotation {worst_rotation:.2f} deg")
+
+
 def main() -> int:
+    if "--cameras" in sys.argv[1:]:  # --cameras [a|b]: only the camera table (one head's half)
+        cameras(tuple(sys.argv[sys.argv.index("--cameras") + 1 :]) or ("a", "b"))
+        return 0
     best, median = speed()
     print(f"speed, 640x480, one core: {best:,.0f} frames/s best, {median:,.0f} median (turn15)")
     best, median = speed("hard", 3)
@@ -65,6 +106,8 @@ def main() -> int:
     overall, worst = evaluate_video("turn15", ".mp4")
     print(f"  turn15 through an mp4v video (lossy), 3d: {overall:.1f} (worst FAP {worst:.1f})")
     print(f"\n(expression FAPs: {', '.join(map(str, EXPRESSION_FAPS))})")
+    print()
+    cameras()
     return 0
 
 

@@ -73,7 +73,14 @@ class Session:
         self.tracker: Tracker | LandmarkTracker = (
             self._landmark_tracker()
             if tracker == "landmarks"
-            else Tracker(fps=source.fps, layout=layout, method=method, focal=focal, calibrate=calibrate)
+            else Tracker(
+                fps=source.fps,
+                layout=layout,
+                method=method,
+                focal=focal,
+                calibrate=calibrate,
+                on_note=self._note,
+            )
         )
         #: What auto chose and why, once it has (``markers`` / ``landmarks`` as asked otherwise).
         self.choice: str | None = None if tracker == "auto" else tracker
@@ -88,6 +95,8 @@ class Session:
         self.on_source_frame: Callable[[Stats], None] | None = None
         #: Called once with a sentence saying which tracker auto chose and why.
         self.on_choice: Callable[[str], None] | None = None
+        #: Called with each sentence the marker tracker says (None: given to ``on_choice``).
+        self.on_note: Callable[[str], None] | None = None
 
     def _landmark_tracker(self) -> LandmarkTracker:
         # A folder of photographs: each image is its own face, found afresh (one frame per image).
@@ -177,6 +186,13 @@ class Session:
     def _say(self, text: str) -> None:
         if self.on_choice is not None:
             self.on_choice(text)
+
+    def _note(self, text: str) -> None:
+        """What the marker tracker says (what its initialisation waits for, the focal length it
+        estimated): to ``on_note``, else where auto's choice goes."""
+        target = self.on_note or self.on_choice
+        if target is not None:
+            target(text)
 
     def _frame(self, index: int, values: np.ndarray, faps: tuple[int, ...]) -> Frame:
         self.stats.tracked += 1

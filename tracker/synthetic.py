@@ -341,7 +341,7 @@ class SyntheticActor:
     #: The camera's focal length as a multiple of the image width (a webcam: 0.5-1.0; zoomed: more).
     focal: float = DEFAULT_FOCAL
     #: The head's distance from the camera (cm, to the head frame's origin; the face is ~9 cm nearer).
-    #: None: 60 cm x focal / 1.1, so the face fills the same share of the picture at every focal
+    #: None: the face at 51 cm x focal / 1.1, so it fills the same share of the picture at every focal
     #: length (a user frames their face), and a short focal length means a near face, strong perspective.
     distance: float | None = None
     marker_cm: float = MARKER_RADIUS_CM  # the markers' radius
@@ -354,7 +354,10 @@ class SyntheticActor:
         if self.shape not in HEADS:
             raise FapError(f"no synthetic head {self.shape!r}; there are: {', '.join(HEADS)}")
         self.k = camera_matrix(self.width, self.height, self.focal * self.width)
-        distance = REST[2] * self.focal / DEFAULT_FOCAL if self.distance is None else self.distance
+        # The face (the markers' mean depth in front of the head's origin) keeps its distance x focal.
+        face = float(TEMPLATE_POINTS[:, 2].mean())
+        default = face + (REST[2] - face) * self.focal / DEFAULT_FOCAL
+        distance = default if self.distance is None else self.distance
         self.rest = np.array([REST[0], REST[1], distance])
         rng = np.random.default_rng(self.seed)
         jitter = np.column_stack(

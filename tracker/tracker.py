@@ -109,8 +109,9 @@ class Tracker:
         self.focal = focal
         self.still = max(1, round(still_s * fps))
         self.motion = max(0, round(motion_s * fps))
-        self.wait = max(self.still + self.motion, round(wait_s * fps))
+        self.wait = max(1, round(wait_s * fps))
         self.on_note = on_note
+        self.patient = wait_s > 0  # 0: one picture, no waiting (marker_feature_points)
         self.notes: list[str] = []
         self.calibrate = calibrate
         self.low, self.high = layout.hsv_arrays()
@@ -179,7 +180,17 @@ class Tracker:
         self.frames_seen += 1
         if self.pos is None:
             self._init.offset = index
-            self._locate(frame, first=True)
+            try:
+                self._locate(frame, first=True)
+            except TrackingError as error:
+                # Not every marker in view yet: wait for them, as long as the initialisation may take.
+                if not self.patient or self.frames_seen >= self.wait:
+                    if self.patient:
+                        error.args = (error.args[0].replace("first frame", f"first {self.wait / self.fps:.0f} s"),)
+                    raise
+                found = getattr(error, "found", None)
+                seen = f"found {found} of them" if found is not None else "they do not match the layout yet"
+                self._wait(f"waiting for the {len(self.layout.markers)} markers ({seen})")
             return None
         found, regions = self._follow(frame)
         if not self.ready:
@@ -200,10 +211,12 @@ class Tracker:
         if first:
             n = len(self.layout.markers)
             if len(blobs) < n:
-                raise TrackingError(
+                error = TrackingError(
                     f"found {len(blobs)} of the {n} markers in the first frame: check the lighting and the"
                     " colour range (the layout file's hsv), or try --calibrate"
                 )
+                error.found = len(blobs)
+                raise error
             blobs = blobs[np.argsort(-blobs[:, 2])[:n]]
             expected = TEMPLATE_POINTS[:, :2] * np.array([1, -1])  # frontal view, image axes
         else:
@@ -569,7 +582,7 @@ def marker_feature_points(image: np.ndarray, layout: Layout = DEFAULT_LAYOUT) ->
     finds them, as the feature points they stand for: id -> pixel x, y (x right, y down). Markers that
     stand for no feature point (the forehead references) are left out. Raises :class:`TrackingError`
     when the picture does not show the layout's markers."""
-    t = Tracker(layout=layout)
+    t = Tracker(layout=layout, wait_s=0)
     t.track(image, 0)
     return {m.feature_point: t.pos[i] for i, m in enumerate(t.layout.markers) if m.feature_point}
 
