@@ -292,8 +292,6 @@ def test_occlusion_lighting_noise_and_fast_motion():
     assert ev.overall <= 20
 
 
-
-
 def test_conformation_is_the_performers():
     a = actor("synthetic:neutral")
     tracker = Tracker(fps=a.fps)
@@ -351,7 +349,9 @@ def test_actor_options_from_the_source_spec():
     # the other head: wider, shorter, deeper; the face keeps its share of the picture at any focal
     b, default = actor("synthetic:nod", shape="b"), actor("synthetic:nod")
     assert np.ptp(b.head[:, 0]) > 1.08 * np.ptp(default.head[:, 0])
-    assert b.head[NAMES.index("MT"), 2] - b.head[0, 2] > 1.2 * (default.head[NAMES.index("MT"), 2] - default.head[0, 2])
+    assert b.head[NAMES.index("MT"), 2] - b.head[0, 2] > 1.2 * (
+        default.head[NAMES.index("MT"), 2] - default.head[0, 2]
+    )
     near = actor("synthetic:nod", focal=0.5).truth(0).markers
     far = default.truth(0).markers
     assert np.ptp(near[:, 0]) == pytest.approx(np.ptp(far[:, 0]), rel=0.05)
@@ -387,8 +387,9 @@ def test_markers_two_pixels_across_on_a_small_face():
     img, truth = a.render(0)
     mask = cv2.inRange(cv2.cvtColor(img, cv2.COLOR_BGR2HSV), LOW, HIGH)
     n, _, stats, _ = cv2.connectedComponentsWithStats(mask)
-    assert n - 1 == 14 and np.median(stats[1:, 4]) <= 4  # they really are that small
-    assert np.ptp(truth.markers[:, 0]) < 80
+    assert n - 1 == 14 and np.median(stats[1:, 4]) <= 3.5  # they really are that small
+    assert np.median(np.maximum(stats[1:, 2], stats[1:, 3])) <= 2
+    assert np.ptp(truth.markers[:, 0]) < 45  # the markers span 60 % of the face's width
     ev = evaluate("speech", "3d", a)
     assert ev.lost_frames == 0 and ev.wrong_markers == 0
     assert ev.overall <= 20, ev.rms
@@ -407,7 +408,9 @@ def test_acceptance_follows_the_markers_size():
 def test_a_rough_start_waits_and_says_what_for():
     notes = []
     ev = evaluate("rough", "3d", on_note=notes.append)  # noise, a light change, BR3 and ML hidden
-    assert any("waiting for" in n for n in notes) and any("neutral second is frames" in n for n in notes), notes
+    assert any("waiting for" in n for n in notes) and any("neutral second is frames" in n for n in notes), (
+        notes
+    )
     assert ev.overall <= 20 and ev.wrong_markers == 0
 
 

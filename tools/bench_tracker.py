@@ -72,12 +72,32 @@ def cameras(heads: tuple[str, ...] = ("a", "b")) -> None:
                 ev = evaluate("slide", "3d", a)
                 worst_rotation = max(worst_rotation, ev.max_pose_error)
                 est = "/".join(f"{v:.2f}" for v in estimates)
+                pose = "/".join(f"{v:.2f}" for v in ev.pose_rms)
                 print(
                     f"  {shape:<5} {width}x{height:<4} {focal:4.1f}   {cells[0]:<16} {cells[1]:<16} {est:<17}"
-                    f" {ev.max_pose_error:4.2f} deg (pitch/yaw/roll RMS {'/'.join(f'{v:.2f}' for v in ev.pose_rms)})",
+                    f" {ev.max_pose_error:4.2f} deg (pitch/yaw/roll RMS {pose})",
                     flush=True,
                 )
-    print(f"  worst overall RMS {worst_rms:.1f} FAPU; largest rotation reported without rotation {worst_rotation:.2f} deg")
+    print(
+        f"  worst overall RMS {worst_rms:.1f} FAPU; largest rotation reported without rotation"
+        f" {worst_rotation:.2f} deg"
+    )
+    if heads == ("a", "b") or "a" in heads:
+        small()
+
+
+def small() -> None:
+    """Markers 2 px across (about 3 px of area) on a face about 70 px wide at 320x240."""
+    for shape in ("a", "b"):
+        for name in ("speech", "shake"):
+            a = actor(f"synthetic:{name}", shape=shape, width=320, height=240, marker_cm=0.2, distance=85)
+            ev = evaluate(name, "3d", a)
+            print(
+                f"  small markers (2 px across, face 70 px, 320x240), head {shape}, {name}: {ev.overall:.1f}"
+                f" (worst FAP {max(ev.rms.values()):.1f}), lost frames {ev.lost_frames}, wrong markers"
+                f" {ev.wrong_markers}, focal {ev.focal / 320:.2f} x width (true 1.10)",
+                flush=True,
+            )
 
 
 def main() -> int:

@@ -35,9 +35,7 @@ class Evaluation:
     focal: float = 0.0  # the focal length the tracker used (estimated or given), pixels
 
 
-def evaluate(
-    name: str, method: str = "3d", the_actor: SyntheticActor | None = None, **options
-) -> Evaluation:
+def evaluate(name: str, method: str = "3d", the_actor: SyntheticActor | None = None, **options) -> Evaluation:
     """Track a performance (``the_actor``, else the default actor performing ``name``) and compare
     every frame with its truth; ``options`` go to the :class:`Tracker` (``focal``, ``on_note``...)."""
     a = the_actor or actor(f"synthetic:{name}")

@@ -81,7 +81,8 @@ MARKER_FAPS: tuple[tuple[int, str, int, int], ...] = (
 LINE_MARKERS: tuple[tuple[int, np.ndarray], ...] = tuple(
     (NAMES.index(m), np.eye(3)[axes.pop()])
     for m, axes in (
-        (m, {a for _, n, a, _ in MARKER_FAPS if n == m}) for m in dict.fromkeys(n for _, n, _, _ in MARKER_FAPS)
+        (m, {a for _, n, a, _ in MARKER_FAPS if n == m})
+        for m in dict.fromkeys(n for _, n, _, _ in MARKER_FAPS)
     )
     if len(axes) == 1
 )

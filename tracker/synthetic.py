@@ -492,8 +492,11 @@ class SyntheticActor:
             if not seen:
                 continue
             r = f * self.marker_cm / z
+            if r < _SMALL_MARKER_PX:
+                _draw_small_marker(img, u, v, r)
+                continue
             c = (int(round(u * 16)), int(round(v * 16)))
-            for frac, colour in ((1.0, (0, 150, 0)), (0.7, (40, 215, 40)), (0.35, (130, 255, 130))):
+            for frac, colour in _MARKER_SHADES:
                 cv2.circle(img, c, int(round(r * frac * 16)), colour, -1, cv2.LINE_AA, 4)
 
     def _draw_occluder(self, img: np.ndarray, truth: Truth) -> None:
@@ -543,6 +546,39 @@ SPEC_OPTIONS: dict[str, Callable[[str], object]] = {
     "size": lambda text: tuple(int(v) for v in text.lower().split("x")),
     "seed": int,
 }
+
+
+#: A marker's shades, from its rim inwards: (share of the radius, BGR).
+_MARKER_SHADES = ((1.0, (0, 150, 0)), (0.7, (40, 215, 40)), (0.35, (130, 255, 130)))
+#: Markers smaller than this radius (pixels) are drawn by their exact coverage of each pixel (8 x 8
+#: samples a pixel), as a camera sees them: an antialiased circle of cv2 covers at least 3 x 3 pixels,
+#: so a marker 2 px across would look like one 3 px across.
+_SMALL_MARKER_PX = 2.0
+_SAMPLES = 8
+
+
+def _draw_small_marker(img: np.ndarray, u: float, v: float, r: float) -> None:
+    h, w = img.shape[:2]
+    x0, y0 = int(math.floor(u - r)) - 1, int(math.floor(v - r)) - 1
+    x1, y1 = int(math.ceil(u + r)) + 2, int(math.ceil(v + r)) + 2
+    if x0 < 0 or y0 < 0 or x1 > w or y1 > h:
+        return
+    sub = (np.arange(_SAMPLES) + 0.5) / _SAMPLES - 0.5  # pixel centres at integer coordinates
+    xs = (np.arange(x0, x1)[:, None] + sub[None]).ravel()
+    ys = (np.arange(y0, y1)[:, None] + sub[None]).ravel()
+    d = np.hypot(xs[None, :] - u, ys[:, None] - v) / r  # (rows x samples) x (cols x samples)
+    colour = np.zeros((*d.shape, 3))
+    cover = np.zeros(d.shape)
+    for frac, shade in _MARKER_SHADES:  # the rim first, inner shades painted over it
+        inside = d <= frac
+        colour[inside] = shade
+        cover[inside] = 1.0
+    n = _SAMPLES
+    rows, cols = y1 - y0, x1 - x0
+    colour = colour.reshape(rows, n, cols, n, 3).sum((1, 3)) / n**2
+    cover = cover.reshape(rows, n, cols, n).mean((1, 3))
+    patch = img[y0:y1, x0:x1].astype(float)
+    img[y0:y1, x0:x1] = np.round(colour + (1 - cover[..., None]) * patch).astype(np.uint8)
 
 
 def actor(spec: str = "synthetic", **kwargs) -> SyntheticActor:

@@ -35,8 +35,17 @@ from fap.fapu import AU, FAPU
 from .geometry import HEAD_TO_CAMERA, angles, camera_matrix
 from .head import LINE_MARKERS, TEMPLATE_POINTS, TRACKED_FAPS, faps_from_displacements, fapu_from_markers
 from .layout import DEFAULT_LAYOUT, Layout
-from .segment import STRIDES, Acceptance, Box, RegionScan, early_stop, find_blobs, split_cluster
 from .posefilter import RotationFilter
+from .segment import (
+    STRIDES,
+    Acceptance,
+    Box,
+    RegionScan,
+    early_stop,
+    find_blobs,
+    refine_centroids,
+    split_cluster,
+)
 from .sfm import pose_residuals, reconstruct, refine_pose, solve_pose
 
 METHODS = ("3d", "homography")
@@ -162,6 +171,11 @@ class Tracker:
     # ------------------------------------------------------------------------------------ public
 
     @property
+    def _hue(self) -> float:
+        """The markers' hue (OpenCV's 0..180): the middle of the colour range."""
+        return (float(self.low[0]) + float(self.high[0])) / 2
+
+    @property
     def conformation(self) -> Conformation:
         """The performer's conformation: marker feature points (head frame, cm) and the FAPU."""
         if not self.ready:
@@ -186,7 +200,9 @@ class Tracker:
                 # Not every marker in view yet: wait for them, as long as the initialisation may take.
                 if not self.patient or self.frames_seen >= self.wait:
                     if self.patient:
-                        error.args = (error.args[0].replace("first frame", f"first {self.wait / self.fps:.0f} s"),)
+                        error.args = (
+                            error.args[0].replace("first frame", f"first {self.wait / self.fps:.0f} s"),
+                        )
                     raise
                 found = getattr(error, "found", None)
                 seen = f"found {found} of them" if found is not None else "they do not match the layout yet"
@@ -231,6 +247,8 @@ class Tracker:
             return False
         pos = fitted
         pos[match >= 0] = pts[match[match >= 0]]
+        radius = math.sqrt(np.median(blobs[match[match >= 0], 2]) / math.pi)
+        pos[match >= 0] = refine_centroids(frame, pos[match >= 0], radius, self._hue)
         self.pos = pos
         self.vel[:] = 0
         self.lost[:] = np.where(match >= 0, 0, self.lost + 1)
@@ -272,7 +290,10 @@ class Tracker:
             self._finish_init()
             return
         elif missing:
-            self._wait(f"waiting for {', '.join(missing)} (lost during the nod and turn; frames without it are left out)")
+            self._wait(
+                f"waiting for {', '.join(missing)} (lost during the nod and turn; frames without it are"
+                " left out)"
+            )
         if not self.ready and n >= self.wait:
             if init.window is not None:  # a still second, but the nod and turn never came: use what there is
                 self._finish_init()
@@ -295,11 +316,11 @@ class Tracker:
         limit = 0.04 * size  # a still head sways less; the nod moves markers ten times as far
         # Has the head left the last steady stretch? The newest frame against the run's median.
         run_start = init.run_start
-        ref = np.median(tracks[run_start:n - 1], 0)
+        ref = np.median(tracks[run_start : n - 1], 0)
         moved = seen[-1] & (np.linalg.norm(tracks[-1] - ref, axis=1) > 2 * limit)
-        if not moved.any():
-            if n - run_start < 6 * w:  # a long still: the nod may never show; decide on what is there
-                return None
+        # (after a long still the nod may never show: decide on what is there)
+        if not moved.any() and n - run_start < 6 * w:
+            return None
         best, best_score = None, float("inf")
         for a in range(run_start, n - w + 1 - (1 if moved.any() else 0)):
             t, s = tracks[a : a + w], seen[a : a + w]
@@ -391,7 +412,9 @@ class Tracker:
             )
         else:
             why = "too little head motion" if rotation < _MIN_ROTATION else "the motion did not determine it"
-            self._say(f"focal length assumed: {f:.0f} px ({f / w:.2f} x the image width; {why}); --focal sets it")
+            self._say(
+                f"focal length assumed: {f:.0f} px ({f / w:.2f} x the image width; {why}); --focal sets it"
+            )
         self.fapu_cm = fapu_from_markers(self.model)
         seen = self.lost == 0
         # The rotation is reported from the neutral as the references and lines show it (not from the
@@ -400,7 +423,9 @@ class Tracker:
         neutral = refine_pose(self.model[_REF], self.neutral_px[_REF], self.k, structure.poses[0], lines)[0]
         self._neutral_rotation = neutral
         self._rotation = RotationFilter(self.fps, neutral)
-        self._pose_guess = solve_pose(self.model[seen], self.pos[seen], self.k) if seen.sum() >= 6 else structure.poses[-1]
+        self._pose_guess = (
+            solve_pose(self.model[seen], self.pos[seen], self.k) if seen.sum() >= 6 else structure.poses[-1]
+        )
         self.ready = True
 
     # ------------------------------------------------------------------------------------ tracking
@@ -446,7 +471,7 @@ class Tracker:
                 sampled = good
                 match = _assign_all(pred, self._marker_group, blobs[sampled, :2], group[sampled], self._gates)
             found = match >= 0
-            new[found] = blobs[sampled, :2][match[found]]
+            new[found] = refine_centroids(frame, blobs[sampled, :2][match[found]], self.radius, self._hue)
         if self.ready and found[_REF].all() and not _same_turn(new[_REF], self.neutral_px[_REF]):
             found[_REF] = False  # a reference quad turned inside out: two references swapped
             self.rejected += 4
