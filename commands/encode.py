@@ -65,7 +65,9 @@ def main(argv: list[str]) -> int:
     p.add_argument("--sigma", type=positive(), default=1.0, help="Gaussian sigma in frames (delay 3 sigma)")
     p.add_argument("--layout", help="marker layout file (JSON; default: the built-in 14-marker layout)")
     p.add_argument("--calibrate", action="store_true", help="take the colour range from the neutral markers")
-    p.add_argument("--focal", type=positive(), help="camera focal length in pixels (default: estimated from the protocol's nod and turn)")
+    p.add_argument(
+        "--focal", type=positive(), help="focal length in pixels (default: estimated from the protocol)"
+    )
     p.add_argument("--fps", type=positive(), help="frame rate of an image folder or to override the video's")
     p.add_argument("--max-frames", type=int_in(1, (1 << 31) - 1), help="stop after this many source frames")
     p.add_argument(
