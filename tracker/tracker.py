@@ -283,7 +283,7 @@ class Tracker:
                 if self.calibrate:
                     self._calibrate(frame)
             elif missing:
-                self._wait(f"waiting for {', '.join(missing)} to be seen (a still neutral second needs them)")
+                self._wait(f"waiting for {', '.join(missing)} to be seen (a still neutral second needs every marker)")
             elif n > 2 * self.still:  # the protocol's still second is over, and none was steady enough
                 self._wait("waiting for a still neutral second (the face neutral, the head still)")
         elif n >= init.window[1] + self.motion:
@@ -313,22 +313,28 @@ class Tracker:
         if n < w + 1:
             return None
         size = max(1.0, float(np.linalg.norm(tracks[0, _ML] - tracks[0, _MR])))  # the face's scale
-        limit = 0.04 * size  # a still head sways less; the nod moves markers ten times as far
+        # A still head sways less than this (most of its markers, most of the time); the protocol's nod
+        # moves them several times as far. Robust statistics: noise and a marker briefly lost or
+        # misplaced must not end a still second.
+        limit = 0.05 * size
         # Has the head left the last steady stretch? The newest frame against the run's median.
         run_start = init.run_start
+        if n - 1 - run_start < 2:
+            return None
         ref = np.median(tracks[run_start : n - 1], 0)
-        moved = seen[-1] & (np.linalg.norm(tracks[-1] - ref, axis=1) > 2 * limit)
+        dev = np.linalg.norm(tracks[-1] - ref, axis=1)[seen[-1]]
+        moved = len(dev) >= 3 and float(np.sort(dev)[-3]) > 2 * limit
         # (after a long still the nod may never show: decide on what is there)
-        if not moved.any() and n - run_start < 6 * w:
+        if not moved and n - run_start < 6 * w:
             return None
         best, best_score = None, float("inf")
-        for a in range(run_start, n - w + 1 - (1 if moved.any() else 0)):
+        for a in range(run_start, n - w + 1 - (1 if moved else 0)):
             t, s = tracks[a : a + w], seen[a : a + w]
             if (s.mean(0) < 0.6).any():
                 continue
             med = np.median(t, 0)
-            dev = np.where(s, np.linalg.norm(t - med, axis=2), 0.0)
-            score = float(dev.max())
+            dev = np.linalg.norm(t - med, axis=2)[s]
+            score = float(np.percentile(dev, 90))
             if score <= limit and score < best_score:
                 best, best_score = (a, a + w), score
         if best is None:
