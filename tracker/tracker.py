@@ -283,7 +283,9 @@ class Tracker:
                 if self.calibrate:
                     self._calibrate(frame)
             elif missing:
-                self._wait(f"waiting for {', '.join(missing)} to be seen (a still neutral second needs every marker)")
+                self._wait(
+                    f"waiting for {', '.join(missing)} to be seen (a still neutral second needs every marker)"
+                )
             elif n > 2 * self.still:  # the protocol's still second is over, and none was steady enough
                 self._wait("waiting for a still neutral second (the face neutral, the head still)")
         elif n >= init.window[1] + self.motion:
