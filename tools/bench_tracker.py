@@ -9,6 +9,10 @@ was not tuned on: focal length 0.5-1.4 x the width (never given to the tracker),
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core, numpy's BLAS too (before numpy loads)
+
 import statistics
 import sys
 import time

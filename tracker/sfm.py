@@ -101,15 +101,11 @@ def _align_translation(points: np.ndarray, template: np.ndarray) -> np.ndarray:
 
 def _skew(v: np.ndarray) -> np.ndarray:
     """Cross-product matrices of N x 3 vectors (N x 3 x 3)."""
-    z = np.zeros(len(v))
-    return np.stack(
-        [
-            np.stack([z, -v[:, 2], v[:, 1]], 1),
-            np.stack([v[:, 2], z, -v[:, 0]], 1),
-            np.stack([-v[:, 1], v[:, 0], z], 1),
-        ],
-        1,
-    )
+    out = np.zeros((len(v), 3, 3))
+    out[:, 0, 1], out[:, 0, 2] = -v[:, 2], v[:, 1]
+    out[:, 1, 0], out[:, 1, 2] = v[:, 2], -v[:, 0]
+    out[:, 2, 0], out[:, 2, 1] = -v[:, 1], v[:, 0]
+    return out
 
 
 def _residuals(rs, ts, points, f, centre, tracks, weight):
@@ -144,12 +140,9 @@ def bundle_adjust(
     centre = k[:2, 2]
     weight = found.astype(float)
     n_pose = 6 * n_frames
-    size = n_pose + 3 * n_points + (1 if focal_free else 0)
     cam, res = _residuals(rs, ts, pts, f, centre, tracks, weight)
     cost = float((res**2).sum())
     damping = 1e-3
-    frame_rows = np.repeat(np.arange(n_frames), n_points)
-    point_rows = np.tile(np.arange(n_points), n_frames)
     for _ in range(iterations):
         x, y, z = cam[..., 0], cam[..., 1], cam[..., 2]
         # d(u, v) / d(camera point): F x M x 2 x 3, weighted (a lost marker's residual is zero).
@@ -162,29 +155,44 @@ def bundle_adjust(
         rotated = cam - ts[:, None, :]  # R X
         d_rot = -dp @ _skew(rotated.reshape(-1, 3)).reshape(n_frames, n_points, 3, 3)  # left update
         d_pts = dp @ rs[:, None]  # d / dX = dp R
-        jac = np.zeros((n_frames, n_points, 2, size))
-        frames, cols = np.arange(n_frames), 6 * np.arange(n_frames)
+        # The normal equations by blocks (each residual sees one frame's pose, one point and the focal
+        # length), solved by the Schur complement on the structure (points, focal): milliseconds.
+        j_pose = np.concatenate([d_rot, dp], axis=3)  # F x M x 2 x 6
+        n_struct = 3 * n_points + (1 if focal_free else 0)
+        j_struct = np.zeros((n_frames, n_points, 2, n_struct))
+        idx = np.arange(n_points)
         for c in range(3):
-            jac[frames, :, :, cols + c] = d_rot[..., c]
-            jac[frames, :, :, cols + 3 + c] = dp[..., c]
-        pcols = n_pose + 3 * np.arange(n_points)
-        for c in range(3):
-            jac[frame_rows, point_rows, :, pcols[point_rows] + c] = d_pts.reshape(-1, 2, 3)[..., c]
+            j_struct[:, idx, :, 3 * idx + c] = np.moveaxis(d_pts[..., c], 1, 0)
         if focal_free:  # parameter: log f
-            jac[..., 0, -1] = f * x / z * weight
-            jac[..., 1, -1] = f * y / z * weight
-        jac = jac.reshape(-1, size)
-        r = res.reshape(-1)
-        normal = jac.T @ jac
-        grad = jac.T @ r
-        diag = np.maximum(np.diag(normal), 1e-9)
+            j_struct[..., 0, -1] = f * x / z * weight
+            j_struct[..., 1, -1] = f * y / z * weight
+        jp = j_pose.reshape(n_frames, -1, 6)  # matrix products, not einsum: ten times as fast
+        js = j_struct.reshape(n_frames, -1, n_struct)
+        jpt = jp.transpose(0, 2, 1)
+        u = jpt @ jp  # F x 6 x 6
+        wb = jpt @ js  # F x 6 x S
+        flat = js.reshape(-1, n_struct)
+        v = flat.T @ flat  # S x S
+        rf = res.reshape(n_frames, -1, 1)
+        g_pose = (jpt @ rf)[..., 0]
+        g_struct = flat.T @ res.reshape(-1)
         improved = False
         for _ in range(8):
             try:
-                step = -np.linalg.solve(normal + damping * np.diag(diag), grad)
+                ud = u + damping * (
+                    np.maximum(np.diagonal(u, axis1=1, axis2=2), 1e-9)[:, :, None] * np.eye(6)
+                )
+                vd = v + damping * np.diag(np.maximum(np.diag(v), 1e-9))
+                u_inv = np.linalg.inv(ud)
+                uw = u_inv @ wb  # F x 6 x S
+                schur = vd - wb.reshape(-1, n_struct).T @ uw.reshape(-1, n_struct)
+                rhs = -g_struct + uw.reshape(-1, n_struct).T @ g_pose.reshape(-1)
+                d_struct = np.linalg.solve(schur, rhs)
+                d_pose = -(u_inv @ g_pose[..., None])[..., 0] - uw @ d_struct
             except np.linalg.LinAlgError:
                 damping *= 10
                 continue
+            step = np.concatenate([d_pose.ravel(), d_struct])
             w = step[:n_pose].reshape(n_frames, 6)
             new_rs = np.array([cv2.Rodrigues(v)[0] for v in w[:, :3]]) @ rs
             new_ts = ts + w[:, 3:]
@@ -274,6 +282,21 @@ def pose_residuals(points, pixels, lines, r: np.ndarray, t: np.ndarray, k: np.nd
     return np.concatenate([rigid, ((seen_at - a) * normal).sum(1)])
 
 
+def _project_jac(points: np.ndarray, r: np.ndarray, t: np.ndarray, f: float, centre: np.ndarray):
+    """Pixels (N x 2) of head points under (R, t), and their derivatives (N x 2 x 6) by a small
+    camera-frame rotation w (R -> exp(w) R) and by t."""
+    rotated = points @ r.T
+    cam = rotated + t
+    x, y, z = cam[:, 0], cam[:, 1], cam[:, 2]
+    uv = f * cam[:, :2] / cam[:, 2:3] + centre
+    dp = np.zeros((len(points), 2, 3))
+    dp[:, 0, 0] = dp[:, 1, 1] = f / z
+    dp[:, 0, 2] = -f * x / z**2
+    dp[:, 1, 2] = -f * y / z**2
+    jac = np.concatenate([-dp @ _skew(rotated), dp], axis=2)
+    return uv, jac
+
+
 def refine_pose(
     points: np.ndarray,
     pixels: np.ndarray,
@@ -290,30 +313,40 @@ def refine_pose(
     the line and everything across it. The upper and lower lip's middles, which sit 1-2 cm in front of
     the rigid references, pin the yaw that four nearly coplanar references leave loose.
 
-    Gauss-Newton from ``guess`` (numerical derivatives) over a small rotation ``w`` (camera frame,
-    R = exp(w) R_guess) and t; ``fixed_rotation``: t only. Also returns (J^T J)^-1 of the parameters
-    (w, t): times the pixels' noise variance, their covariance."""
-    r_guess = guess[0]
-    n = 3 if fixed_rotation else 6
-
-    def pose(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if fixed_rotation:
-            return r_guess, p
-        return cv2.Rodrigues(p[:3])[0] @ r_guess, p[3:]
-
-    def residuals(p: np.ndarray) -> np.ndarray:
-        return pose_residuals(points, pixels, lines, *pose(p), k)
-
-    p = np.array(guess[1], float) if fixed_rotation else np.concatenate([np.zeros(3), guess[1]])
-    steps = np.array(([] if fixed_rotation else [1e-5] * 3) + [1e-4] * 3)
-    eye = np.eye(n)
-    jac = np.zeros((0, n))
+    Gauss-Newton from ``guess`` over a small rotation ``w`` (camera frame, R = exp(w) R_guess) and t;
+    ``fixed_rotation``: t only. Also returns (J^T J)^-1 of the parameters (w, t) (t only when fixed):
+    times the pixels' noise variance, their covariance."""
+    starts, axes, seen_at = lines
+    r, t = np.array(guess[0], float), np.array(guess[1], float)
+    f, centre = float(k[0, 0]), k[:2, 2]
+    cols = slice(3, 6) if fixed_rotation else slice(0, 6)
+    normal_eq = np.eye(6)
     for _ in range(iterations):
-        r0 = residuals(p)
-        jac = np.column_stack([(residuals(p + eye[i] * steps[i]) - r0) / steps[i] for i in range(n)])
-        delta = np.linalg.lstsq(jac, -r0, rcond=None)[0]
-        p = p + delta
+        uv, jr = _project_jac(points, r, t, f, centre)
+        a, ja = _project_jac(starts, r, t, f, centre)
+        b, jb = _project_jac(starts + axes, r, t, f, centre)
+        d = b - a
+        length = np.linalg.norm(d, axis=1, keepdims=True)
+        n = np.column_stack([-d[:, 1], d[:, 0]]) / length
+        m = d / length
+        off = seen_at - a
+        across = (off * n).sum(1)
+        along = (off * m).sum(1)
+        # d(across) = -n . da + off . dn, and dn = -m (m . J^T dd) / |d| ... along the line only:
+        # off . dn = -(along / |d|) * (n . dd), with dd = db - da.
+        dd = jb - ja
+        j_line = -np.einsum("ni,nij->nj", n, ja) - (along / length[:, 0])[:, None] * np.einsum(
+            "ni,nij->nj", n, dd
+        )
+        res = np.concatenate([(uv - pixels).ravel(), across])
+        jac = np.concatenate([jr.reshape(-1, 6), j_line])[:, cols]
+        normal_eq = jac.T @ jac
+        delta = np.linalg.solve(normal_eq + 1e-12 * np.eye(len(normal_eq)), -jac.T @ res)
+        if fixed_rotation:
+            t = t + delta
+        else:
+            r = cv2.Rodrigues(delta[:3])[0] @ r
+            t = t + delta[3:]
         if np.abs(delta).max() < 1e-7:
             break
-    r, t = pose(p)
-    return r, t.copy(), np.linalg.pinv(jac.T @ jac)
+    return r, t, np.linalg.pinv(normal_eq)

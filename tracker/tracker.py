@@ -555,12 +555,12 @@ class Tracker:
             seen = found[_LINES]
             lines = (self.model[_LINES][seen], _LINE_AXES[seen], self.pos[_LINES][seen])
             rigid = self.model[_REF], self.pos[_REF]
-            r, t, cov = refine_pose(*rigid, self.k, (r, t), lines)
+            r, t, cov = refine_pose(*rigid, self.k, (r, t), lines, iterations=2)
             # The residuals' variance per coordinate: 8 + lines equations, 6 unknowns.
             dof = 2 + int(seen.sum())
             res = pose_residuals(*rigid, lines, r, t, self.k)
             r = self._rotation.update(r, cov[:3, :3], float(res @ res) / dof)
-            r, t, _ = refine_pose(*rigid, self.k, (r, t), lines, fixed_rotation=True)
+            r, t, _ = refine_pose(*rigid, self.k, (r, t), lines, fixed_rotation=True, iterations=2)
             self._pose_guess = (r, t)
         else:
             r, t = self._pose_guess
