@@ -1,18 +1,21 @@
 """The tracker: markers in video frames to FAPs, stage by stage.
 
-1. Initialisation (the protocol): find the 14 markers in the first frame, track them through the still
-   second (their mean is the neutral configuration; it sets the search regions and the FAPU), optionally
-   calibrate the colour range, then through the neutral nod and turn (their tracks give the markers'
-   depths, :mod:`tracker.sfm`).
+1. Initialisation (the protocol): find the 14 markers (waiting for them, if need be), track them until
+   a still second has passed (the steadiest one, its markers seen in most frames: their mean is the
+   neutral configuration; it sets the search regions, the acceptance and the FAPU), optionally calibrate
+   the colour range, then through the neutral nod and turn: their tracks give the markers' depths and
+   the camera's focal length (:mod:`tracker.sfm`, a bundle adjustment). It says what it waits for and
+   gives up after ``wait_s``.
 2. Per frame: search regions around each group's predicted markers (kept apart), blobs found by
-   adaptive sampling (:mod:`tracker.segment`), one blob per marker by nearest prediction (never two
+   adaptive sampling (:mod:`tracker.segment`), their centres refined by colour weight, one blob per marker by nearest prediction (never two
    markers on one blob; touching markers split), lost markers looked for where the head motion carries
    them, in widening regions; when the references are lost two frames running, the face is located
    again over the whole frame. A detection that breaks the layout's order (a swap) is refused.
 3. Head-motion correction, by either method:
    * ``"3d"`` (the default): head pose from the four references with ``cv2.solvePnP`` on the estimated
-     3-D markers; each expression marker's displacement read in the head's own frame (its viewing ray
-     cut with the face-parallel plane through its neutral position).
+     3-D markers, refined with the markers that move along one axis only (:func:`tracker.sfm.refine_pose`)
+     and filtered (:mod:`tracker.posefilter`); each expression marker's displacement read in the head's
+     own frame (its viewing ray cut with the face-parallel plane through its neutral position).
    * ``"homography"`` (the seed's): the homography from the current reference quad to the neutral one
      maps every marker back to initialisation space; pose from ``cv2.decomposeHomographyMat``.
 4. Displacements / FAPU -> FAPs (:mod:`tracker.head`); head pitch, yaw, roll -> FAPs 48-50.
