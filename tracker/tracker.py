@@ -7,10 +7,11 @@
    the camera's focal length (:mod:`tracker.sfm`, a bundle adjustment). It says what it waits for and
    gives up after ``wait_s``.
 2. Per frame: search regions around each group's predicted markers (kept apart), blobs found by
-   adaptive sampling (:mod:`tracker.segment`), their centres refined by colour weight, one blob per marker by nearest prediction (never two
-   markers on one blob; touching markers split), lost markers looked for where the head motion carries
-   them, in widening regions; when the references are lost two frames running, the face is located
-   again over the whole frame. A detection that breaks the layout's order (a swap) is refused.
+   adaptive sampling (:mod:`tracker.segment`), their centres refined by colour weight, one blob per
+   marker by nearest prediction (never two markers on one blob; touching markers split), lost markers
+   looked for where the head motion carries them, in widening regions; when the references are lost
+   two frames running, the face is located again over the whole frame. A detection that breaks the
+   layout's order (a swap) is refused.
 3. Head-motion correction, by either method:
    * ``"3d"`` (the default): head pose from the four references with ``cv2.solvePnP`` on the estimated
      3-D markers, refined with the markers that move along one axis only (:func:`tracker.sfm.refine_pose`)
