@@ -22,8 +22,8 @@ from tracker.head import (
     fapu_from_markers,
 )
 from tracker.layout import DEFAULT_LAYOUT, NAMES, load_layout
-from tracker.segment import Acceptance, Box, RegionScan, early_stop, find_blobs
-from tracker.sfm import estimate_structure
+from tracker.segment import Acceptance, Box, RegionScan, early_stop, find_blobs, refine_centroids
+from tracker.sfm import estimate_structure, reconstruct
 from tracker.smoothing import Gaussian, OneEuro
 from tracker.sources import open_source
 from tracker.synthetic import PERFORMANCES, Occlusion, SyntheticActor, actor
@@ -435,3 +435,39 @@ def test_a_first_frame_without_every_marker_makes_it_wait():
     assert notes == ["initialisation: waiting for the 14 markers (found 0 of them)"]
     with pytest.raises(FapError, match="found 0 of the 14 markers in the first 1 s"):
         tracker.track(blank, 9)
+
+
+@pytest.mark.parametrize(("shape", "focal"), [("a", 0.5), ("b", 1.4)])
+def test_the_bundle_adjustment_finds_the_focal_length_and_the_depths(shape, focal):
+    a = SyntheticActor(PERFORMANCES["neutral"], shape=shape, focal=focal, seed=5)
+    n = round(3 * a.fps)
+    rng = np.random.default_rng(0)
+    tracks = np.array([a.truth(i).markers for i in range(n)]) + rng.normal(0, 0.1, (n, 14, 2))
+    seen = np.ones((n, 14), bool)
+    seen[40:46, NAMES.index("BR3")] = False  # a marker lost for a few frames of the nod
+    guess = camera_matrix(a.width, a.height)  # 1.1 x the width: wrong by up to a factor 2.2
+    s = reconstruct(tracks, seen, guess, TEMPLATE_POINTS, round(a.fps), focal_free=True)
+    assert s.focal_estimated and s.k[0, 0] == pytest.approx(a.k[0, 0], rel=0.04)
+    assert s.rms < 0.12  # the pixels' own noise: the model explains the tracks
+    # the relief (depths relative to the references), up to the scale no single camera can see
+    got, true = s.points[:, 2] - s.points[:4, 2].mean(), a.head[:, 2] - a.head[:4, 2].mean()
+    scale = np.ptp(s.points[:, 0]) / np.ptp(a.head[:, 0])
+    assert np.abs(got - scale * true).max() < 0.15
+
+
+def test_colour_weighted_centres_of_tiny_markers():
+    from tracker.synthetic import _draw_small_marker
+
+    rng = np.random.default_rng(1)
+    grid = np.stack(np.meshgrid(np.arange(8, 56, 8), np.arange(8, 56, 8)), -1).reshape(-1, 2)
+    centres = grid + rng.uniform(-0.5, 0.5, grid.shape)  # 36 markers, 8 px apart, anywhere in a pixel
+    img = np.full((60, 60, 3), (150, 175, 215), np.uint8)
+    for u, v in centres:
+        _draw_small_marker(img, u, v, 1.0)  # 2 px across
+    binary = find_blobs(img, Box(0, 0, 60, 60), LOW, HIGH, Acceptance.for_markers(None))
+    order = [int(np.argmin(np.linalg.norm(binary[:, :2] - c, axis=1))) for c in centres]
+    plain = binary[order, :2]
+    refined = refine_centroids(img, plain, 1.0, 62.5)
+    err_plain = np.linalg.norm(plain - centres, axis=1)
+    err_refined = np.linalg.norm(refined - centres, axis=1)
+    assert err_refined.mean() < 0.1 and err_refined.mean() < 0.6 * err_plain.mean()
