@@ -321,10 +321,12 @@ def refine_pose(
     f, centre = float(k[0, 0]), k[:2, 2]
     cols = slice(3, 6) if fixed_rotation else slice(0, 6)
     normal_eq = np.eye(6)
+    m_rigid, m_lines = len(points), len(starts)
+    every = np.concatenate([points, starts, starts + axes])  # one projection for all three
     for _ in range(iterations):
-        uv, jr = _project_jac(points, r, t, f, centre)
-        a, ja = _project_jac(starts, r, t, f, centre)
-        b, jb = _project_jac(starts + axes, r, t, f, centre)
+        uv_all, j_all = _project_jac(every, r, t, f, centre)
+        uv, a, b = np.split(uv_all, [m_rigid, m_rigid + m_lines])
+        jr, ja, jb = np.split(j_all, [m_rigid, m_rigid + m_lines])
         d = b - a
         length = np.linalg.norm(d, axis=1, keepdims=True)
         n = np.column_stack([-d[:, 1], d[:, 0]]) / length
@@ -349,4 +351,7 @@ def refine_pose(
             t = t + delta[3:]
         if np.abs(delta).max() < 1e-7:
             break
-    return r, t, np.linalg.pinv(normal_eq)
+    try:
+        return r, t, np.linalg.inv(normal_eq)
+    except np.linalg.LinAlgError:
+        return r, t, np.linalg.pinv(normal_eq)

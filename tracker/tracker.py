@@ -564,7 +564,7 @@ class Tracker:
             dof = 2 + int(seen.sum())
             res = pose_residuals(*rigid, lines, r, t, self.k)
             r = self._rotation.update(r, cov[:3, :3], float(res @ res) / dof)
-            r, t, _ = refine_pose(*rigid, self.k, (r, t), lines, fixed_rotation=True, iterations=2)
+            r, t, _ = refine_pose(*rigid, self.k, (r, t), lines, fixed_rotation=True, iterations=1)
             self._pose_guess = (r, t)
         else:
             r, t = self._pose_guess
