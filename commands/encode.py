@@ -130,6 +130,7 @@ def main(argv: list[str]) -> int:
     progress.session = session
     session.on_source_frame = progress.show
     session.on_choice = progress.say
+    session.on_note = progress.say
     interrupted = False
     sink = _FbaSink(args, source.fps, to_stdout, live=source.live) if keep and fmt == "fba" else None
     frames = []

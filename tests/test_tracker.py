@@ -471,3 +471,19 @@ def test_colour_weighted_centres_of_tiny_markers():
     err_plain = np.linalg.norm(plain - centres, axis=1)
     err_refined = np.linalg.norm(refined - centres, axis=1)
     assert err_refined.mean() < 0.1 and err_refined.mean() < 0.6 * err_plain.mean()
+
+
+def test_fap_encode_says_the_focal_length_and_what_the_start_waits_for(tmp_path):
+    from .test_cli import run
+
+    out = tmp_path / "rough.fap"
+    r = run("fap-encode", "synthetic:rough,head=b,focal=0.6,size=320x240", "-o", out)
+    assert r.returncode == 0, r.stderr
+    said = r.stderr.decode()
+    assert "initialisation: waiting for BR3" in said and "the neutral second is frames 0-29" in said
+    assert "focal length estimated from the nod and turn: 19" in said  # 0.6 x 320 = 192 px
+    given = run("fap-encode", "synthetic:neutral,size=320x240", "--focal", "300", "-o", tmp_path / "n.fap")
+    assert (
+        given.returncode == 0
+        and b"focal length 300 px (0.94 x the image width), as --focal gave it" in given.stderr
+    )

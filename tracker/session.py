@@ -95,7 +95,7 @@ class Session:
         self.on_source_frame: Callable[[Stats], None] | None = None
         #: Called once with a sentence saying which tracker auto chose and why.
         self.on_choice: Callable[[str], None] | None = None
-        #: Called with each sentence the marker tracker says (None: given to ``on_choice``).
+        #: Called with each sentence the marker tracker says (what it waits for, the focal length).
         self.on_note: Callable[[str], None] | None = None
 
     def _landmark_tracker(self) -> LandmarkTracker:
@@ -189,10 +189,9 @@ class Session:
 
     def _note(self, text: str) -> None:
         """What the marker tracker says (what its initialisation waits for, the focal length it
-        estimated): to ``on_note``, else where auto's choice goes."""
-        target = self.on_note or self.on_choice
-        if target is not None:
-            target(text)
+        estimated), to ``on_note``."""
+        if self.on_note is not None:
+            self.on_note(text)
 
     def _frame(self, index: int, values: np.ndarray, faps: tuple[int, ...]) -> Frame:
         self.stats.tracked += 1
