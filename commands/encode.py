@@ -74,7 +74,9 @@ def main(argv: list[str]) -> int:
     p.add_argument("--sigma", type=positive(), default=1.0, help="Gaussian sigma in frames (delay 3 sigma)")
     p.add_argument("--layout", help="marker layout file (JSON; default: the built-in 14-marker layout)")
     p.add_argument("--calibrate", action="store_true", help="take the colour range from the neutral markers")
-    p.add_argument("--focal", type=positive(), help="camera focal length in pixels (default: 1.1 x width)")
+    p.add_argument(
+        "--focal", type=positive(), help="focal length in pixels (default: estimated from the protocol)"
+    )
     p.add_argument("--fps", type=positive(), help="frame rate of an image folder or to override the video's")
     p.add_argument("--max-frames", type=int_in(1, (1 << 31) - 1), help="stop after this many source frames")
     p.add_argument(
@@ -187,6 +189,7 @@ def main(argv: list[str]) -> int:
     progress.session = session
     session.on_source_frame = progress.show
     session.on_choice = progress.say
+    session.on_note = progress.say
     interrupted = False
     sink = _FbaSink(args, source.fps, to_stdout, live=source.live) if keep and fmt == "fba" else None
     frames = []
