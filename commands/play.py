@@ -323,7 +323,6 @@ def _play_live(args, receiver) -> int:
     late = 0
     speaker = None
     last = None  # the last frame number written (a video with sound stays on the frames' clock)
-    voice = getattr(receiver, "voice", None)  # only our own UDP / TCP sessions carry a voice
     progress = Progress("fap-play", args.quiet)
     interrupted = False
     start = time.perf_counter()
@@ -340,6 +339,7 @@ def _play_live(args, receiver) -> int:
                     sink = open_sink(args.output, receiver.fps, size, sound=sound, start=first_sample)
                     _picture(faces, Frame())  # the first picture builds the scene (Waters: ~2 s): not live
                 t0, first = time.monotonic(), frame.index
+            voice = getattr(receiver, "voice", None)  # our own UDP / TCP sessions' voice, once it comes
             if speaker is None and voice is not None:
                 speaker = open_speaker(args, voice)
             due = t0 + (frame.index - first) / receiver.fps
@@ -370,6 +370,7 @@ def _play_live(args, receiver) -> int:
         for f in faces or []:
             f.close()
     progress.clear()
+    voice = getattr(receiver, "voice", None)
     if args.record and played and voice is not None:
         record_voice(args.record, played, receiver.fps, receiver.conformation, voice.played.sound())
     else:
