@@ -27,8 +27,8 @@ class Player(ABC):
     ``draw(frame)`` for frames of low-level FAPs."""
 
     name = ""
-    #: how far (radians) the face can turn out of the picture's plane (pitch, yaw); None: as far as asked
-    turn_reach: float | None = None
+    #: how far (radians) the face can turn out of the picture's plane, (pitch, yaw); None: as far as asked
+    turn_reach: tuple[float, float] | None = None
 
     def __init__(self, conformation: Conformation | None = None, size: tuple[int, int] = (640, 480)) -> None:
         self.conformation = complete(conformation)
@@ -76,7 +76,7 @@ class Player(ABC):
         show (``turn_reach``; a flat face drawn turned further breaks): saturated as FAPs are, by a knee."""
         pitch, yaw, roll = head_rotation(frame)
         if self.turn_reach is not None and (pitch or yaw):
-            reach = np.full(2, self.turn_reach)
+            reach = np.array(self.turn_reach, float)
             pitch, yaw = (float(a) for a in soft_limit(np.array([pitch, yaw]), -reach, reach))
         return pitch, yaw, roll
 

@@ -63,7 +63,7 @@ class Contour:
 
 class CartoonPlayer(Player):
     name = "cartoon"
-    turn_reach = np.radians(35)  # a drawing turned further folds its own outline
+    turn_reach = (np.radians(35), np.radians(35))  # a drawing turned further folds its own outline
 
     def __init__(self, conformation=None, size=(640, 480)) -> None:
         super().__init__(conformation, size)

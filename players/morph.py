@@ -33,7 +33,9 @@ MOUTH_IDS = ["2.4", "2.6", "2.2", "2.7", "2.5", "2.9", "2.3", "2.8"]
 
 class MorphPlayer(Player):
     name = "morph"
-    turn_reach = np.radians(20)  # a photograph warped further drags the background into the face
+    # A picture warped further drags the background into the face: sideways its outline's lines carry it
+    # (2.13 - 11.3, 2.14 - 11.2), but nothing holds the top of the head or below the chin when it nods.
+    turn_reach = (np.radians(10), np.radians(20))
     #: Beier-Neely's parameters: a (times MW0), b, p.
     A, B, P = 0.001, 1.5, 0.5
     STEP = 8  # grid spacing, pixels

@@ -36,10 +36,37 @@ def test_a_cartoon_turned_draws_nothing_outside_its_silhouette():
 
 def test_turns_beyond_a_flat_face_hold_at_its_reach():
     for player in (CartoonPlayer(), MorphPlayer()):
-        reach = player.turn_reach
+        reach = player.turn_reach[1]  # the yaw
         _, yaw, _ = player.head_rotation(Frame.from_faps({49: 3 * reach / AU}))
         assert 0.8 * reach < yaw <= reach
         _, yaw, _ = player.head_rotation(Frame.from_faps({49: 0.5 * reach / AU}))
         assert yaw == 0.5 * reach  # within the knee a turn is as asked
         pitch, yaw, roll = player.head_rotation(Frame.from_faps({50: 100000}))
         assert (pitch, yaw, roll) == (0.0, 0.0, 100000 * AU)  # a roll stays in the picture's plane
+
+
+def _largest_bite(img: np.ndarray) -> float:
+    """The deepest notch (pixels) in the outline of the face's skin: the largest convexity defect."""
+    skin_colour = img[img.shape[0] // 2 + 20, img.shape[1] // 2 - 40].astype(int)
+    skin = (np.abs(img.astype(int) - skin_colour).sum(2) < 40).astype(np.uint8)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(skin)
+    face = (labels == 1 + np.argmax(stats[1:, 4])).astype(np.uint8)
+    face = cv2.morphologyEx(face, cv2.MORPH_CLOSE, np.ones((9, 9), np.uint8))  # the eyes, brows, lips
+    contour = max(cv2.findContours(face, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)[0], key=cv2.contourArea)
+    defects = cv2.convexityDefects(contour, cv2.convexHull(contour, returnPoints=False))
+    return 0.0 if defects is None else float(defects[:, 0, 3].max()) / 256
+
+
+def test_a_turned_morph_takes_its_outline_along():
+    """The default portrait's oval stays an oval in turns (its sides' morph lines 2.13 - 11.3 and 2.14 -
+    11.2 carry it): without them a 20-degree turn bit 20 px into it (measured: 20.3 px, 26.6 with a nod)."""
+    p = MorphPlayer()
+    degree = np.pi / 180 / AU
+    assert _largest_bite(p.render(Frame())) < 2
+    for faps in (
+        {49: 20 * degree},
+        {49: -20 * degree},
+        {48: -10 * degree},
+        {49: 15 * degree, 48: 8 * degree},
+    ):
+        assert _largest_bite(p.render(Frame.from_faps(faps))) < 6, faps
