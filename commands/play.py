@@ -72,7 +72,12 @@ def main(argv: list[str]) -> int:
         " default the stream's own sidecar (NAME.wav, .m4a or .ogg beside it)",
     )
     p.add_argument("--sheet", metavar="PNG", help="also write a contact sheet of key frames")
-    p.add_argument("--portrait", metavar="JSON", help="the morph player's portrait file (default: built in)")
+    p.add_argument(
+        "--portrait",
+        metavar="FILE",
+        help="the morph's portrait: a portrait file (.json, see fap-portrait) or a frontal photograph, rigged"
+        " by the face landmarker (default: built in)",
+    )
     p.add_argument(
         "--mesh",
         metavar="HEAD",
@@ -280,12 +285,24 @@ def _faces(args, conformation, size) -> list:
     names = list(PLAYERS) if args.model == "all" else [args.model]
     options = {}
     if args.portrait:
-        options["morph"] = {"portrait": load_portrait(args.portrait)}
+        options["morph"] = {"portrait": _portrait(args.portrait, args.quiet)}
     if args.mesh == "canonical":
         options["waters"] = {"mesh": build_canonical()}
     elif args.mesh:
         options["waters"] = {"mesh": load_head(args.mesh, args.mesh_points)}
     return [make(n, conformation, size, **options.get(n, {})) for n in names]
+
+
+def _portrait(path: str, quiet: bool):
+    """--portrait: a portrait file (.json), or a picture rigged by itself (the face landmarker's points)."""
+    if Path(path).suffix.lower() == ".json":
+        return load_portrait(path)
+    from .portrait import read_picture, rig
+
+    portrait, how = rig(read_picture(path))
+    if not quiet:
+        print(f"fap-play: {path}: the morph's points {how}", file=sys.stderr)
+    return portrait
 
 
 def _picture(faces: list, frame) -> np.ndarray:

@@ -8,7 +8,8 @@ from pathlib import Path
 import cv2
 
 from fap.errors import FapError
-from players.portrait import detect_portrait, fit_portrait, save_portrait
+from players.portrait import Portrait, detect_portrait, fit_portrait, save_portrait
+from tracker.markerless import photo_feature_points
 from tracker.tracker import TrackingError, marker_feature_points
 
 from .common import EXIT_OK, check_output, entry, parser
@@ -18,8 +19,9 @@ def main(argv: list[str]) -> int:
     p = parser(
         "fap-portrait",
         "Propose the conformation points and morph lines of a portrait and write them for editing: from the"
-        " 14 markers when the picture shows them (the performer's neutral video frame), else from OpenCV's"
-        " face detector. Use the result with fap-play --model morph --portrait FILE.json.",
+        " 14 markers when the picture shows them (the performer's neutral video frame), else from the face"
+        " landmarker, else from OpenCV's face detector. Use the result with fap-play --model morph"
+        " --portrait FILE.json (or give fap-play the picture itself).",
     )
     p.add_argument("picture", help="an image, or a video (its first frame)")
     p.add_argument(
@@ -27,25 +29,7 @@ def main(argv: list[str]) -> int:
     )
     args = p.parse_args(argv)
     check_output(args.output)
-    if not Path(args.picture).is_file():
-        raise FapError(f"{args.picture}: no such file")
-    image = cv2.imread(args.picture, cv2.IMREAD_COLOR)
-    if image is None:
-        cap = cv2.VideoCapture(args.picture)
-        ok, image = cap.read()
-        cap.release()
-        if not ok:
-            raise FapError(f"{args.picture}: neither an image nor a video OpenCV can read")
-    # The tracker finds the markers, the players fit the face to them; no markers: the face detector.
-    try:
-        portrait, how = fit_portrait(image, marker_feature_points(image)), "from the 14 markers"
-    except TrackingError:
-        try:
-            portrait, how = detect_portrait(image), "from the face detector: check and edit them"
-        except FapError:
-            raise FapError(
-                "no face found (neither the 14 markers nor a frontal face): mark the points by hand"
-            ) from None
+    portrait, how = rig(read_picture(args.picture))
     out = Path(args.output)
     save_portrait(portrait, out, out.with_suffix(".png").name)
     print(
@@ -54,6 +38,39 @@ def main(argv: list[str]) -> int:
         file=sys.stderr,
     )
     return EXIT_OK
+
+
+def read_picture(path: str):
+    """A picture (BGR): an image file, or a video's first frame."""
+    if not Path(path).is_file():
+        raise FapError(f"{path}: no such file")
+    image = cv2.imread(path, cv2.IMREAD_COLOR)
+    if image is None:
+        cap = cv2.VideoCapture(path)
+        ok, image = cap.read()
+        cap.release()
+        if not ok:
+            raise FapError(f"{path}: neither an image nor a video OpenCV can read")
+    return image
+
+
+def rig(image) -> tuple[Portrait, str]:
+    """A portrait of a picture, and how its points were found: the 14 markers where it shows them (the
+    tracker finds them, the players fit the face to them), else the face landmarker's feature points,
+    else OpenCV's face detector (the generic head fitted into its box: rough)."""
+    try:
+        return fit_portrait(image, marker_feature_points(image)), "from the 14 markers"
+    except TrackingError:
+        pass
+    points = photo_feature_points(image)
+    if points is not None:
+        return fit_portrait(image, points), "from the face landmarker"
+    try:
+        return detect_portrait(image), "from the face detector: check and edit them"
+    except FapError:
+        raise FapError(
+            "no face found (neither the 14 markers nor a frontal face): mark the points by hand"
+        ) from None
 
 
 script = entry("fap-portrait", main)

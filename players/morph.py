@@ -28,6 +28,7 @@ from fap.frame import Frame
 from .base import Player
 from .portrait import Portrait, default_portrait
 
+MOUTH_INSIDE = (60, 20, 25)
 MOUTH_IDS = ["2.4", "2.6", "2.2", "2.7", "2.5", "2.9", "2.3", "2.8"]
 
 
@@ -72,6 +73,14 @@ class MorphPlayer(Player):
         xs, ys = np.meshgrid(np.arange(x0, x1 + 1, dtype=np.float32), np.arange(y0, y1 + 1, dtype=np.float32))
         self.base_map = np.stack([xs, ys], axis=-1)
         self.mouth_rows = np.array([self.index[k] for k in MOUTH_IDS])
+        # A picture whose lips are apart at neutral (a smile showing teeth) keeps what shows between them.
+        neutral_mouth = self._px(self.neutral)[self.mouth_rows]
+        self.neutral_gap = float(np.linalg.norm(neutral_mouth[2] - neutral_mouth[6]))
+        self.own_opening = None
+        if self.neutral_gap > 1.0:
+            own = np.zeros((h, w), np.uint8)
+            cv2.fillPoly(own, [np.round(_smooth(neutral_mouth) * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
+            self.own_opening = own.astype(np.float32) / 255
         # Which nodes each line can reach: within its radius of the neutral line, plus room for the line
         # to move (half MW0: a feature point moves that far for FAPs of about 500). Only those pairs are
         # computed per frame.
@@ -118,6 +127,23 @@ class MorphPlayer(Player):
         den = self.w0 + np.bincount(node, ws, n)
         return np.stack([np.bincount(node, ws * dx, n) / den, np.bincount(node, ws * dy, n) / den], axis=1)
 
+    def _cavity(self, out: np.ndarray, mouth: np.ndarray, mapping: np.ndarray, box) -> None:
+        """The mouth's dark inside where the lips have parted: the opening's pixels whose colour does not
+        come from the picture's own mouth opening (a photograph's teeth between parted lips stay)."""
+        x0, y0, x1, y1 = box
+        cover = np.zeros(out.shape[:2], np.uint8)
+        cv2.fillPoly(cover, [np.round(_smooth(mouth) * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
+        alpha = cover[y0 : y1 + 1, x0 : x1 + 1].astype(np.float32) / 255
+        if self.own_opening is not None:  # where each pixel takes its colour from, in the picture
+            sx = np.clip(np.rint(mapping[..., 0]), 0, out.shape[1] - 1).astype(int)
+            sy = np.clip(np.rint(mapping[..., 1]), 0, out.shape[0] - 1).astype(int)
+            alpha *= 1.0 - self.own_opening[sy, sx]
+        region = out[y0 : y1 + 1, x0 : x1 + 1].astype(np.float32)
+        a = alpha[..., None]
+        out[y0 : y1 + 1, x0 : x1 + 1] = (
+            region * (1 - a) + np.array(MOUTH_INSIDE, np.float32) * a + 0.5
+        ).astype(np.uint8)
+
     def draw(self, frame: Frame) -> np.ndarray:
         points = self.points(frame)
         disp = self.node_displacements(frame, points).astype(np.float32)
@@ -129,8 +155,8 @@ class MorphPlayer(Player):
             self.image, mapping, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
         )
         mouth = self._px(points)[self.mouth_rows]
-        if np.linalg.norm(mouth[2] - mouth[6]) > 1.0:  # the inner lips 2.2 and 2.3 apart: an open mouth
-            cv2.fillPoly(out, [np.round(_smooth(mouth) * 16).astype(np.int32)], (60, 20, 25), cv2.LINE_AA, 4)
+        if np.linalg.norm(mouth[2] - mouth[6]) > self.neutral_gap + 1.0:  # the lips part further
+            self._cavity(out, mouth, mapping, (x0, y0, x1, y1))
         if self.out_size != (out.shape[1], out.shape[0]):
             out = cv2.resize(out, self.out_size, interpolation=cv2.INTER_AREA)
         return out

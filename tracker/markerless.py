@@ -283,6 +283,15 @@ class LandmarkTracker:
         return out
 
 
+def photo_feature_points(image_bgr: np.ndarray) -> dict[str, np.ndarray] | None:
+    """The MPEG-4 feature points (pixels x, y) of the face in one picture, by the face landmarker (the
+    largest face, freshly detected), or None where it finds no face. The pupils are its iris centres."""
+    face = FaceLandmarker(tracking=False).process(image_bgr)
+    if face is None:
+        return None
+    return {k: face.landmarks[i, :2].astype(float) for k, i in FEATURE_LANDMARKS.items()}
+
+
 __all__ = [
     "FEATURE_LANDMARKS",
     "RIGID_LANDMARKS",
@@ -290,5 +299,6 @@ __all__ = [
     "LandmarkResult",
     "LandmarkTracker",
     "head_axes",
+    "photo_feature_points",
     "similarity",
 ]
