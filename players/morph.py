@@ -11,7 +11,8 @@ weight ``w0`` (the weight a line has at its own radius) pulls toward no displace
 so the warp is continuous at every radius, follows a line exactly on it (a is tiny) and is the identity
 where no line reaches. Node displacements are interpolated bilinearly to every pixel and the portrait is
 resampled once (``cv2.remap``). Where the inner lips part, the mouth opening is filled dark (a warp can
-only stretch the closed lips).
+only stretch the closed lips); the lids (FAPs 19-22) are painted over the eye in the picture's skin,
+since a picture has no lid to warp (the warp sees them at rest).
 
 Limits (measured by the tests): no grid cell folds over while any one tracked FAP stays within +-250
 (open_jaw 0..350), or all of them together within +-100 (open_jaw 0..150); beyond, cells near lines
@@ -29,6 +30,10 @@ from .base import Player
 from .portrait import Portrait, default_portrait
 
 MOUTH_INSIDE = (60, 20, 25)
+LASH = (60, 40, 35)
+#: Each eye: its outer corner, upper and lower lid middles, inner corner (the face's left eye first).
+EYES = (("3.7", "3.1", "3.3", "3.11"), ("3.12", "3.2", "3.4", "3.8"))
+LID_FAPS = np.array([19, 20, 21, 22]) - 1
 MOUTH_IDS = ["2.4", "2.6", "2.2", "2.7", "2.5", "2.9", "2.3", "2.8"]
 
 
@@ -73,6 +78,28 @@ class MorphPlayer(Player):
         xs, ys = np.meshgrid(np.arange(x0, x1 + 1, dtype=np.float32), np.arange(y0, y1 + 1, dtype=np.float32))
         self.base_map = np.stack([xs, ys], axis=-1)
         self.mouth_rows = np.array([self.index[k] for k in MOUTH_IDS])
+        # The lids' skin: the picture's skin just beyond each lid (the brighter part of a strip over the
+        # upper lid and under the lower: a brow, a crease or lashes there are darker than skin).
+        px = self._px(self.neutral)
+        self._lid_skin = []
+        self._opening = float(
+            np.mean([px[self.index[lo], 1] - px[self.index[up], 1] for _, up, lo, _ in EYES])
+        )
+        for outer, upper, lower, inner in EYES:
+            top, bottom = px[self.index[upper]], px[self.index[lower]]
+            gap = max(float(bottom[1] - top[1]), 2.0)
+            half = max(abs(float(px[self.index[outer], 0] - px[self.index[inner], 0])) * 0.3, 2.0)
+            skins = []
+            for cy in (top[1] - 0.6 * gap, bottom[1] + 0.6 * gap):
+                ys = slice(int(max(cy - 0.2 * gap - 1, 0)), int(min(cy + 0.2 * gap + 2, h)))
+                xs = slice(int(max(top[0] - half, 0)), int(min(top[0] + half + 1, w)))
+                patch = self.image[ys, xs].reshape(-1, 3).astype(float)
+                if not len(patch):  # the eye at the picture's edge: the pixel nearest the spot
+                    cx, cyi = int(np.clip(top[0], 0, w - 1)), int(np.clip(cy, 0, h - 1))
+                    patch = self.image[cyi : cyi + 1, cx : cx + 1].reshape(-1, 3).astype(float)
+                bright = patch[patch.sum(1) >= np.percentile(patch.sum(1), 60)]
+                skins.append(tuple(int(c) for c in np.median(bright, axis=0)))
+            self._lid_skin.append(skins)
         # A picture whose lips are apart at neutral (a smile showing teeth) keeps what shows between them.
         neutral_mouth = self._px(self.neutral)[self.mouth_rows]
         self.neutral_gap = float(np.linalg.norm(neutral_mouth[2] - neutral_mouth[6]))
@@ -127,6 +154,27 @@ class MorphPlayer(Player):
         den = self.w0 + np.bincount(node, ws, n)
         return np.stack([np.bincount(node, ws * dx, n) / den, np.bincount(node, ws * dy, n) / den], axis=1)
 
+    def _lids(self, out: np.ndarray, rest: np.ndarray, now: np.ndarray) -> None:
+        """Each lid drawn from its edge at rest to where it is now, in the skin just beyond it (sampled
+        from the picture over the upper lid and under the lower), with a dark line along its edge."""
+        for (outer, upper, lower, inner), skins in zip(EYES, self._lid_skin, strict=True):
+            a, b = now[self.index[outer]], now[self.index[inner]]
+            for lid, skin, sign in ((upper, skins[0], 1.0), (lower, skins[1], -1.0)):
+                at, to = rest[self.index[lid]], now[self.index[lid]]
+                if sign * (to[1] - at[1]) <= 0.3:  # not closing (a lid raised shows the warp alone)
+                    continue
+                # a lid closed most of the way reaches a little past its target: the eye's own contour
+                # bows below the arc through the corners, and no white may show under a closed lid
+                closed = min(abs(to[1] - at[1]) / max(self._opening, 1.0), 1.0)
+                edge = _arc(a, to + (0.0, sign * 0.2 * self._opening * closed**2), b)
+                poly = np.vstack([_arc(a, at, b), edge[::-1]])
+                cv2.fillPoly(out, [np.round(poly * 16).astype(np.int32)], skin, cv2.LINE_AA, 4)
+                if sign > 0:
+                    width = max(1, round(0.08 * self.fapu.IRISD0))
+                    cv2.polylines(
+                        out, [np.round(edge * 16).astype(np.int32)], False, LASH, width, cv2.LINE_AA, 4
+                    )
+
     def _cavity(self, out: np.ndarray, mouth: np.ndarray, mapping: np.ndarray, box) -> None:
         """The mouth's dark inside where the lips have parted: the opening's pixels whose colour does not
         come from the picture's own mouth opening (a photograph's teeth between parted lips stay)."""
@@ -146,6 +194,14 @@ class MorphPlayer(Player):
 
     def draw(self, frame: Frame) -> np.ndarray:
         points = self.points(frame)
+        # The lids are painted, not warped: a still picture has no lid skin to pull over the eye, and
+        # warping the lid's morph lines only slides the whole eye along. The warp sees them at rest.
+        lids = [self.index[k] for e in EYES for k in e[1:3]]
+        moved = points[lids].copy()
+        if frame.mask[LID_FAPS].any():
+            rest = Frame(frame.values.copy(), frame.mask.copy())
+            rest.mask[LID_FAPS] = False
+            points[lids] = self.points(rest)[lids]
         disp = self.node_displacements(frame, points).astype(np.float32)
         x0, y0, x1, y1 = self.box
         dense = cv2.resize(disp, (x1 - x0 + 1, y1 - y0 + 1), interpolation=cv2.INTER_LINEAR)
@@ -157,9 +213,20 @@ class MorphPlayer(Player):
         mouth = self._px(points)[self.mouth_rows]
         if np.linalg.norm(mouth[2] - mouth[6]) > self.neutral_gap + 1.0:  # the lips part further
             self._cavity(out, mouth, mapping, (x0, y0, x1, y1))
+        if frame.mask[LID_FAPS].any():
+            now = points.copy()
+            now[lids] = moved
+            self._lids(out, self._px(points), self._px(now))
         if self.out_size != (out.shape[1], out.shape[0]):
             out = cv2.resize(out, self.out_size, interpolation=cv2.INTER_AREA)
         return out
+
+
+def _arc(a: np.ndarray, m: np.ndarray, b: np.ndarray, n: int = 16) -> np.ndarray:
+    """Points on the parabola from a to b through m (at its middle)."""
+    c = 2 * m - (a + b) / 2
+    t = np.linspace(0, 1, n)[:, None]
+    return (1 - t) ** 2 * a + 2 * t * (1 - t) * c + t**2 * b
 
 
 def _segment_distance(x: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -70,3 +70,22 @@ def test_a_turned_morph_takes_its_outline_along():
         {49: 15 * degree, 48: 8 * degree},
     ):
         assert _largest_bite(p.render(Frame.from_faps(faps))) < 6, faps
+
+
+def test_the_morphs_lids_close_over_the_eye():
+    """Full closure hides the iris where it was (the lids are painted in the skin over the lid; the warp
+    alone only slid the whole eye along); half closure hides the iris's top, not its bottom."""
+    p = MorphPlayer()
+    px = p._px(p.neutral)
+    for pupil, upper, lower in (("3.5", "3.1", "3.3"), ("3.6", "3.2", "3.4")):
+        x, y = np.round(px[p.index[pupil]]).astype(int)
+        top, bottom = px[p.index[upper]][1], px[p.index[lower]][1]
+        iris_top = int(round(y - 0.3 * (bottom - top)))
+        neutral = p.render(Frame()).astype(int)
+        closed = p.render(Frame.from_faps({19: 1024.0, 20: 1024.0})).astype(int)
+        half = p.render(Frame.from_faps({19: 512.0, 20: 512.0})).astype(int)
+        skin = neutral[int(bottom + 2 * (bottom - top)), x]  # the cheek below the eye
+        assert np.abs(neutral[y, x] - skin).sum() > 150  # the pupil is dark
+        assert np.abs(closed[y, x] - skin).sum() < 60  # and under the closed lid
+        iris_bottom = int(round(y + 0.2 * (bottom - top)))
+        assert np.abs(half[iris_top, x] - skin).sum() < 60 < np.abs(half[iris_bottom, x] - skin).sum()
