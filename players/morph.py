@@ -34,6 +34,10 @@ LASH = (60, 40, 35)
 #: Each eye: its outer corner, upper and lower lid middles, inner corner (the face's left eye first).
 EYES = (("3.7", "3.1", "3.3", "3.11"), ("3.12", "3.2", "3.4", "3.8"))
 LID_FAPS = np.array([19, 20, 21, 22]) - 1
+#: Morph lines down the face's sides, from the jaw angles to the hair line's corners: they carry the
+#: outline in head turns and follow the pose only (moved by the jaw, they would swing the whole side of
+#: the face, up to the temples, with every syllable).
+OUTLINE = {("2.13", "11.3"), ("2.14", "11.2")}
 MOUTH_IDS = ["2.4", "2.6", "2.2", "2.7", "2.5", "2.9", "2.3", "2.8"]
 
 
@@ -57,6 +61,7 @@ class MorphPlayer(Player):
         lines = self.portrait.lines
         self.a_idx = np.array([self.index[a] for a, _ in lines])
         self.b_idx = np.array([self.index[b] for _, b in lines])
+        self.outline = np.array([tuple(line) in OUTLINE for line in lines], bool)
         src = self._lines(self.neutral)
         self.src_p, self.src_q = src
         length = np.linalg.norm(self.src_q - self.src_p, axis=1)
@@ -129,6 +134,11 @@ class MorphPlayer(Player):
         """The warp at the grid nodes: where each destination node takes its colour from, minus itself
         (``points``: the frame's feature points, when the caller has them already)."""
         dst_p, dst_q = self._lines(self.points(frame) if points is None else points)
+        if self.outline.any():  # the face's sides follow the head only (see OUTLINE)
+            pose = Frame(frame.values.copy(), frame.mask.copy())
+            pose.mask[:47] = pose.mask[50:] = False
+            rest_p, rest_q = self._lines(self.posed(self.neutral.copy(), pose))
+            dst_p[self.outline], dst_q[self.outline] = rest_p[self.outline], rest_q[self.outline]
         return self._field(dst_p, dst_q).reshape(self.nodes.shape)
 
     def _field(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
