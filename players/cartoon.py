@@ -205,16 +205,16 @@ class CartoonPlayer(Player):
         return img
 
     def _inside(self, img: np.ndarray, outline: np.ndarray) -> np.ndarray:
-        """``img`` within the outline (anti-aliased edge), the background beyond it."""
+        """``img`` within the outline (anti-aliased edge), the background beyond it (only the outline's box
+        is looked at)."""
         x0, y0 = np.maximum(np.floor(outline.min(0)).astype(int) - 2, 0)
         x1, y1 = np.ceil(outline.max(0)).astype(int) + 2
         x1, y1 = min(x1, img.shape[1]), min(y1, img.shape[0])
-        cover = np.zeros(img.shape[:2], np.uint8)
-        cv2.fillPoly(cover, [np.round(outline * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
+        cover = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        cv2.fillPoly(cover, [np.round((outline - (x0, y0)) * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
         out = self.background.copy()
-        a = cover[y0:y1, x0:x1, None].astype(np.float32) / 255
-        box = img[y0:y1, x0:x1].astype(np.float32)
-        out[y0:y1, x0:x1] = (box * a + out[y0:y1, x0:x1] * (1 - a) + 0.5).astype(np.uint8)
+        a = cover.astype(np.float32) / 255
+        out[y0:y1, x0:x1] = cv2.blendLinear(img[y0:y1, x0:x1], out[y0:y1, x0:x1], a, 1 - a)
         return out
 
     def program(self) -> dict:

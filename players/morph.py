@@ -187,20 +187,26 @@ class MorphPlayer(Player):
 
     def _cavity(self, out: np.ndarray, mouth: np.ndarray, mapping: np.ndarray, box) -> None:
         """The mouth's dark inside where the lips have parted: the opening's pixels whose colour does not
-        come from the picture's own mouth opening (a photograph's teeth between parted lips stay)."""
-        x0, y0, x1, y1 = box
-        cover = np.zeros(out.shape[:2], np.uint8)
-        cv2.fillPoly(cover, [np.round(_smooth(mouth) * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
-        alpha = cover[y0 : y1 + 1, x0 : x1 + 1].astype(np.float32) / 255
+        come from the picture's own mouth opening (a photograph's teeth between parted lips stay). Only
+        the opening's own box is touched."""
+        poly = _smooth(mouth)
+        h, w = out.shape[:2]
+        mx0, my0 = np.maximum(np.floor(poly.min(0)).astype(int) - 1, (box[0], box[1]))
+        mx1, my1 = np.minimum(np.ceil(poly.max(0)).astype(int) + 2, (box[2] + 1, box[3] + 1))
+        if mx1 <= mx0 or my1 <= my0:
+            return
+        cover = np.zeros((my1 - my0, mx1 - mx0), np.uint8)
+        cv2.fillPoly(cover, [np.round((poly - (mx0, my0)) * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
+        alpha = cover.astype(np.float32) / 255
         if self.own_opening is not None:  # where each pixel takes its colour from, in the picture
-            sx = np.clip(np.rint(mapping[..., 0]), 0, out.shape[1] - 1).astype(int)
-            sy = np.clip(np.rint(mapping[..., 1]), 0, out.shape[0] - 1).astype(int)
+            src = mapping[my0 - box[1] : my1 - box[1], mx0 - box[0] : mx1 - box[0]]
+            sx = np.clip(np.rint(src[..., 0]), 0, w - 1).astype(int)
+            sy = np.clip(np.rint(src[..., 1]), 0, h - 1).astype(int)
             alpha *= 1.0 - self.own_opening[sy, sx]
-        region = out[y0 : y1 + 1, x0 : x1 + 1].astype(np.float32)
-        a = alpha[..., None]
-        out[y0 : y1 + 1, x0 : x1 + 1] = (
-            region * (1 - a) + np.array(MOUTH_INSIDE, np.float32) * a + 0.5
-        ).astype(np.uint8)
+        region = out[my0:my1, mx0:mx1]
+        dark = np.empty_like(region)
+        dark[:] = MOUTH_INSIDE
+        out[my0:my1, mx0:mx1] = cv2.blendLinear(dark, region, alpha, 1 - alpha)
 
     def draw(self, frame: Frame) -> np.ndarray:
         points = self.points(frame)
