@@ -104,6 +104,10 @@ class DatagramDecoder(LiveDecoder):
         if parsed is None:
             self.stats.dropped += 1
             return []
+        return self.take(parsed)
+
+    def take(self, parsed: tuple[int, bytes, int, bytes]) -> list[Frame]:
+        """One datagram already parsed (:func:`fap.net.wire.parse_datagram`)."""
         seq, kind, first, payload = parsed
         if self.expected is not None and seq != self.expected:
             gap = (seq - self.expected) & 0xFFFFFFFF

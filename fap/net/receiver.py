@@ -23,20 +23,16 @@ from collections import deque
 from collections.abc import Iterator
 
 from ..errors import FapError, FapWarning
-from ..fba.decoder import FbaDecoder
 from ..fba.tables import PLANE_START_CODES
-from ..formats.fdp_files import read_visage_fdp
 from ..frame import Frame
 from ..words import count
-from .datagrams import ReceiverStats
+from .datagrams import DatagramDecoder, ReceiverStats
 from .opus import parse_description
 from .others import XFACE_CONNECTION_OK, XFACE_END, VrengReader, xface_messages, xface_upload
 from .playout import DEPTH, Playout
-from .sender import RESYNC
 from .urls import Endpoint, bound_socket
 from .wire import (
     AUDIO,
-    CONFORMATION,
     DATAGRAMS,
     MAX_DATAGRAM,
     MAX_PREAMBLE,
@@ -78,9 +74,8 @@ class Receiver:
         self.idle = idle
         self.max_frames = max_frames
         self.stats = ReceiverStats()
-        self.conformation = None
-        self.fps = 30.0
-        self._decoder: FbaDecoder | None = None
+        # the one decoder of live planes (fap.net.datagrams), with its conformation and frame rate
+        self._live = DatagramDecoder(self.stats)
         self._vreng_reader: VrengReader | None = None
         self._sock = None
         self.ended = False
@@ -91,7 +86,6 @@ class Receiver:
         self._last_stamp: int | None = None
         self._held: deque[Frame] = deque()  # faces waiting for their instant on the voice's clock
         self._held_since: float | None = None
-        self._expected: int | None = None  # the next plane datagram's sequence number
         if voice:  # FFmpeg's libraries take 0.3 s to load: not in the middle of the first packets
             threading.Thread(target=_load_opus, daemon=True).start()
         if endpoint.scheme == "udp":
@@ -103,27 +97,22 @@ class Receiver:
 
     # --------------------------------------------------------------------------------------- decoding
 
-    def _fresh(self) -> None:
-        """A new decoder, primed to read a plane that starts right away; it must be an I-plane."""
-        self._decoder = FbaDecoder()
-        self._decoder.feed(RESYNC)
+    @property
+    def conformation(self):
+        return self._live.conformation
+
+    @property
+    def fps(self) -> float:
+        return self._live.fps
+
+    @fps.setter
+    def fps(self, value: float) -> None:
+        self._live.fps = value
 
     def _decode(self, data: bytes) -> list[Frame]:
-        if self._decoder is None:
-            self._fresh()
-        planes = self._decoder.feed(data)
-        self.fps = self._decoder.frame_rate
-        if self._decoder.fault is not None:
-            fault = self._decoder.fault
-            if fault.field == "is_intra":
-                self.stats.waiting_for_intra += 1  # a P-plane with nothing to predict from
-            else:
-                self.stats.dropped += 1
-                self.stats.fault = str(fault)
-            self._decoder = None
-        elif self._decoder.end is not None:
-            self.ended = True
-        return [p.frame for p in planes if p.frame is not None]
+        frames = self._live.decode(data)
+        self.ended = self.ended or self._live.ended
+        return frames
 
     # ---------------------------------------------------------------------------------------- reading
 
@@ -228,23 +217,8 @@ class Receiver:
             self._take_voice(kind, first, payload, now)
             yield from self._release()
             return
-        if self._expected is not None and seq != self._expected:
-            gap = (seq - self._expected) & 0xFFFFFFFF
-            if gap < 1 << 31:  # a later datagram: some were lost; resume at an I-plane
-                self.stats.lost += gap
-                self.stats.resyncs += 1
-                self._decoder = None
-            else:  # an old or repeated one
-                self.stats.dropped += 1
-                return
-        self._expected = (seq + 1) & 0xFFFFFFFF
-        if kind == CONFORMATION:
-            self._take_fdp(payload)
-            return
-        frames = self._decode(payload)
-        for k, f in enumerate(frames):  # numbered by the datagram: right even after a loss
-            f.index = first + k
-            f.time = f.index / self.fps
+        frames = self._live.take(parsed)  # the planes' sequence, the conformation, the frames
+        self.ended = self.ended or self._live.ended
         yield from self._counted(frames)
 
     def _take_voice(self, kind: bytes, stamp: int, payload: bytes, now: float) -> None:
@@ -282,12 +256,6 @@ class Receiver:
             frame.time = frame.index / self.fps
             yield from self._counted([frame])
 
-    def _take_fdp(self, payload: bytes) -> None:
-        try:
-            self.conformation = read_visage_fdp(payload.decode("utf-8"), source="the sender's FDP")
-        except (UnicodeDecodeError, FapError):
-            self.stats.dropped += 1
-
     def _tcp(self) -> Iterator[Frame]:
         if self.endpoint.listen:
             self._listener.settimeout(self.idle if self.idle is not None else None)
@@ -304,7 +272,7 @@ class Receiver:
         asked = False  # the sender offered the voice and this receiver took it up
         records: bytearray | None = None  # the session as length-prefixed datagrams
         scanning = False  # after undecodable bytes: looking for the next plane start code
-        self._decoder = FbaDecoder()
+        self._live.start()
         for data in self._received(sock, ticks=True):
             if data is None:  # no data for a while: the held faces whose instant has come
                 yield from self._release()
@@ -316,9 +284,7 @@ class Receiver:
                 yield from self._records(records)
                 continue
             if not data:
-                yield from self._counted(
-                    [p.frame for p in (self._decoder.close() if self._decoder else []) if p.frame is not None]
-                )
+                yield from self._counted(self._live.close())
                 return
             if not head_done:
                 buffer += data
@@ -339,7 +305,7 @@ class Receiver:
                     if len(buffer) < newline + 1 + size:
                         continue
                     fdp = buffer[newline + 1 : newline + 1 + size]
-                    self._take_fdp(fdp)
+                    self._live.take_fdp(fdp)
                     buffer = buffer[newline + 1 + size :]
                     if self._want_voice and OFFER.encode() in fdp:
                         try:
@@ -351,7 +317,8 @@ class Receiver:
                     if DATAGRAMS.startswith(buffer):
                         continue
                     if buffer.startswith(DATAGRAMS):
-                        records, self._decoder = bytearray(buffer[len(DATAGRAMS) :]), None
+                        records = bytearray(buffer[len(DATAGRAMS) :])
+                        self._live.reset()
                         yield from self._records(records)
                         continue
                 data, buffer, head_done = buffer, b"", True
@@ -363,9 +330,9 @@ class Receiver:
                     continue
                 at = min(found) + 4
                 data, buffer, scanning = buffer[at:], b"", False
-                self._fresh()
+                self._live.fresh()
             frames = self._decode(data)
-            if self._decoder is None:  # a fault: find the next plane and resume at an I-plane there
+            if self._live.broken:  # a fault: find the next plane and resume at an I-plane there
                 scanning = True
                 self.stats.resyncs += 1
             yield from self._counted(frames)
