@@ -47,69 +47,55 @@ def _device(sd, device: str | int | None, kind: str, what: str):
     return info
 
 
-class Microphone:
+class _Stream:
+    """A PortAudio stream at the session's rate, in 20 ms blocks, mono, float samples, on one device:
+    opened at once (or one clear line), then ``start()`` and ``close()``."""
+
+    def __init__(self, kind: str, what: str, device: str | int | None, callback) -> None:
+        sd = _sounddevice(what)
+        self.name = _device(sd, device, kind, what)["name"]
+        stream = sd.InputStream if kind == "input" else sd.OutputStream
+        try:
+            self._stream = stream(
+                samplerate=RATE,
+                blocksize=BLOCK,
+                channels=1,
+                dtype="float32",
+                device=device,
+                callback=callback,
+            )
+        except sd.PortAudioError as err:
+            raise FapError(f"the {what} {self.name!r} cannot be opened ({err})") from None
+
+    def start(self) -> None:
+        self._stream.start()
+
+    def close(self) -> None:
+        self._stream.stop(ignore_errors=True)
+        self._stream.close(ignore_errors=True)
+
+
+class Microphone(_Stream):
     """Calls ``on_block(first_sample_instant, samples)`` with 20 ms of mono float samples as they are
     captured (in PortAudio's thread), from ``start()`` to ``close()``."""
 
     def __init__(
         self, on_block: Callable[[float, np.ndarray], None], device: str | int | None = None
     ) -> None:
-        sd = _sounddevice("microphone")
-        info = _device(sd, device, "input", "microphone")
-        self.name = info["name"]
-
         def callback(indata, frames, when, status) -> None:  # noqa: ARG001
             instant = time.monotonic() - (when.currentTime - when.inputBufferAdcTime)
             on_block(instant, indata[:, 0].copy())
 
-        try:
-            self._stream = sd.InputStream(
-                samplerate=RATE,
-                blocksize=BLOCK,
-                channels=1,
-                dtype="float32",
-                device=device,
-                callback=callback,
-            )
-        except sd.PortAudioError as err:
-            raise FapError(f"the microphone {self.name!r} cannot be opened ({err})") from None
-
-    def start(self) -> None:
-        self._stream.start()
-
-    def close(self) -> None:
-        self._stream.stop(ignore_errors=True)
-        self._stream.close(ignore_errors=True)
+        super().__init__("input", "microphone", device, callback)
 
 
-class Speaker:
+class Speaker(_Stream):
     """Plays what ``source(count, instant)`` gives (``count`` samples, the first to leave the speaker
     at ``instant`` on the monotonic clock), from ``start()`` to ``close()``."""
 
     def __init__(self, source: Callable[[int, float], np.ndarray], device: str | int | None = None) -> None:
-        sd = _sounddevice("sound card")
-        info = _device(sd, device, "output", "sound card")
-        self.name = info["name"]
-
         def callback(outdata, frames, when, status) -> None:  # noqa: ARG001
             instant = time.monotonic() + (when.outputBufferDacTime - when.currentTime)
             outdata[:, 0] = source(frames, instant)
 
-        try:
-            self._stream = sd.OutputStream(
-                samplerate=RATE,
-                blocksize=BLOCK,
-                channels=1,
-                dtype="float32",
-                device=device,
-                callback=callback,
-            )
-        except sd.PortAudioError as err:
-            raise FapError(f"the sound card {self.name!r} cannot be opened ({err})") from None
-
-    def start(self) -> None:
-        self._stream.start()
-
-    def close(self) -> None:
-        self._stream.stop(ignore_errors=True)
-        self._stream.close(ignore_errors=True)
+        super().__init__("output", "sound card", device, callback)
