@@ -122,8 +122,9 @@ class GltfAnimation:
     def write(self, frame: Frame, t: float | None = None) -> None:
         self.times.append(len(self.times) / self.fps if t is None else t)
         frame = shown(frame)
-        self.poses.append(self.player.head_matrix(frame))
-        for part, (points, _) in zip(self.player.parts(), self.player.pose(frame), strict=True):
+        posed = self.player.pose(frame)
+        self.poses.append(posed[0][1])  # the face's matrix: the head's pose
+        for part, (points, _) in zip(self.player.parts(), posed, strict=True):
             if part.name.startswith("ball_"):  # an eyeball: its own turn, inside the head
                 self.turns.setdefault(part.name, []).append(
                     self.player.eye_matrix(frame, part.name[-1])[:3, :3]

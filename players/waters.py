@@ -234,15 +234,20 @@ class WatersPlayer(Player):
         # Each muscle alone stops short of folding the skin; together they still may (two lip muscles
         # pulling one fold of lip). Then all give way by the same factor, the largest that folds nothing
         # the jaw had not (the saturation of a real face, not a crease).
-        if (self.folded(base + total) & ~self.folded(base)).any():
-            lo, hi = 0.0, 1.0
-            for _ in range(8):
-                mid = (lo + hi) / 2
-                lo, hi = (
-                    (lo, mid) if (self.folded(base + mid * total) & ~self.folded(base)).any() else (mid, hi)
-                )
-            total *= lo
-            self.contractions = {k: v * lo for k, v in self.contractions.items()}
+        folds = self.folded(base + total)
+        if folds.any():
+            jaw = self.folded(base)  # folds of the jaw's own are not the muscles' to undo
+
+            def new_folds(k: float) -> bool:
+                return bool((self.folded(base + k * total) & ~jaw).any())
+
+            if (folds & ~jaw).any():
+                lo, hi = 0.0, 1.0
+                for _ in range(8):
+                    mid = (lo + hi) / 2
+                    lo, hi = (lo, mid) if new_folds(mid) else (mid, hi)
+                total *= lo
+                self.contractions = {k: v * lo for k, v in self.contractions.items()}
         return base + total
 
     def folded(self, points: np.ndarray) -> np.ndarray:
